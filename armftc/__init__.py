@@ -1,0 +1,20 @@
+"""armftc: ARM-FTC (Wu, Sensors 2022) and baselines for AUV trajectory tracking.
+
+The controllers are designed on the paper's simplified 4-DOF model (surge, sway, heave,
+yaw); the plants are that model (numpy) and MuJoCo bodies with 4 and 6 degrees of freedom.
+"""
+
+from armftc.params import AUVParams
+from armftc.references import Helix, Constant, ReferenceSample
+from armftc.disturbances import PaperDisturbance, NoDisturbance, make_disturbance
+from armftc.errors import SimulationDivergedError
+from armftc.plants import Plant, SimplifiedPlant, make_plant, PLANTS
+from armftc.controllers.base import Controller, State
+from armftc.runner import SimulationResult, simulate
+
+__all__ = [
+    "AUVParams", "Helix", "Constant", "ReferenceSample", "PaperDisturbance", "NoDisturbance",
+    "make_disturbance", "SimulationDivergedError", "Plant", "SimplifiedPlant", "make_plant",
+    "PLANTS", "Controller", "State", "SimulationResult", "simulate",
+]
+__version__ = "0.1.0"

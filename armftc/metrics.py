@@ -1,0 +1,85 @@
+"""Scalar summaries of a run. The keys are the ones ``scenarios/helix.py --metrics`` writes."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["compute_metrics", "reaching_time", "format_table", "AXES"]
+
+AXES = ("x", "y", "z", "psi")
+
+
+def reaching_time(t: np.ndarray, s_norm: np.ndarray, threshold: float) -> float | None:
+    """First time after which ||s|| stays at or below ``threshold`` until the end of the run
+    (None if it never settles, or if the controller has no sliding variable)."""
+    if len(t) == 0 or not np.all(np.isfinite(s_norm)):
+        return None
+    above = np.nonzero(s_norm > threshold)[0]
+    if len(above) == 0:
+        return float(t[0])
+    last = above[-1]
+    if last == len(t) - 1:
+        return None
+    return float(t[last + 1])
+
+
+def _rms(x: np.ndarray) -> list[float]:
+    if len(x) == 0:
+        return [float("nan")] * x.shape[1]
+    return [float(v) for v in np.sqrt(np.mean(x * x, axis=0))]
+
+
+def compute_metrics(result, *, wall_time: float, reach_threshold: float = 0.05) -> dict:
+    """Metrics of the filled part of ``result``.
+
+    rms_error, rms_error_tail (second half of the run), max_abs_error: per axis
+    [x, y, z, psi] in m and rad. saturation_fraction: share of control periods in which each
+    axis was clipped. control_effort: time integral of tau_applied^2 per axis, N^2 s.
+    realtime_factor: simulated seconds per wall-clock second.
+    """
+    n = result.n
+    t, e = result.t[:n], result.e[:n]
+    sim_time = n * result.control_dt
+    s_norm = np.linalg.norm(result.s[:n], axis=1)
+    tau_c, tau_a = result.tau_cmd[:n], result.tau_applied[:n]
+    sat = np.abs(tau_c) > result.tau_max
+    rp = np.abs(result.rpy[:n, :2])
+    return {
+        "plant": result.plant,
+        "controller": result.controller,
+        "duration_s": float(sim_time),
+        "dt_s": float(result.dt),
+        "control_dt_s": float(result.control_dt),
+        "rms_error": _rms(e),
+        "rms_error_tail": _rms(e[n // 2:]),
+        "max_abs_error": [float(v) for v in np.max(np.abs(e), axis=0)] if n else [None] * 4,
+        "reaching_time_s": reaching_time(t, s_norm, reach_threshold),
+        "reach_threshold": float(reach_threshold),
+        "saturation_fraction": [float(v) for v in sat.mean(axis=0)] if n else [None] * 4,
+        "control_effort": [float(v) for v in np.sum(tau_a * tau_a, axis=0) * result.control_dt],
+        "max_abs_roll_pitch_rad": [float(v) for v in rp.max(axis=0)] if n else [None] * 2,
+        "wall_time_s": float(wall_time),
+        "realtime_factor": float(sim_time / wall_time) if wall_time > 0 else None,
+        "completed": result.error is None and n == len(result.t),
+    }
+
+
+def _fmt(v, spec=".4f"):
+    return "-" if v is None else format(v, spec)
+
+
+def format_table(rows: list[dict]) -> str:
+    """A plain-text table, one row per run (metrics dicts)."""
+    head = (f"{'plant':<12} {'controller':<10} {'RMS e x,y,z [m]':<22} {'RMS psi':>8} "
+            f"{'tail RMS |e|':>12} {'reach [s]':>9} {'sat %':>16} {'RTF':>6}")
+    lines = [head, "-" * len(head)]
+    for m in rows:
+        rms = m["rms_error"]
+        tail = float(np.linalg.norm(m["rms_error_tail"][:3]))
+        sat = ",".join(f"{100 * v:.0f}" for v in m["saturation_fraction"])
+        lines.append(
+            f"{m['plant']:<12} {m['controller']:<10} "
+            f"{', '.join(f'{v:.4f}' for v in rms[:3]):<22} {rms[3]:>8.4f} {tail:>12.5f} "
+            f"{_fmt(m['reaching_time_s'], '.3f'):>9} {sat:>16} "
+            f"{_fmt(m['realtime_factor'], '.1f'):>6}")
+    return "\n".join(lines)

@@ -1,0 +1,25 @@
+"""Plants: the paper's 4-DOF model and the MuJoCo bodies, behind one interface."""
+
+from __future__ import annotations
+
+from armftc.plants.base import Plant
+from armftc.plants.simplified import SimplifiedPlant
+
+__all__ = ["Plant", "SimplifiedPlant", "make_plant", "PLANTS"]
+
+#: Names accepted by :func:`make_plant`.
+PLANTS = ("simplified", "mujoco-4dof", "mujoco")
+
+
+def make_plant(name: str, params=None, *, dt: float = 1e-3, disturbance=None, **kwargs) -> Plant:
+    """Plant by name: "simplified" (numpy 4-DOF), "mujoco-4dof" (MuJoCo, roll and pitch
+    removed) or "mujoco" (6-DOF MuJoCo free body)."""
+    if name == "simplified":
+        if kwargs:
+            raise ValueError(f"make_plant('simplified'): unexpected options {sorted(kwargs)}")
+        return SimplifiedPlant(params, dt=dt, disturbance=disturbance)
+    if name in ("mujoco", "mujoco-4dof"):
+        from armftc.plants.mujoco import MujocoPlant
+        return MujocoPlant(params, dt=dt, disturbance=disturbance,
+                           dof=6 if name == "mujoco" else 4, **kwargs)
+    raise ValueError(f"unknown plant {name!r}; expected one of {', '.join(PLANTS)}")

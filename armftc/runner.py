@@ -1,0 +1,204 @@
+"""The closed loop: plant + controller + reference (+ disturbance), sampled at the control rate.
+
+``simulate`` returns a :class:`SimulationResult` of time series and metrics. Observers (the
+Rerun logger, the renderer, a progress bar) watch the loop through three calls:
+
+    on_start(plant, controller, result)      before the first step
+    on_step(k, plant, result)                after row k of ``result`` is filled and the
+                                             plant has advanced over control period k
+    on_end(result, error)                    always, also when the run failed (error is the
+                                             exception, or None); flush here
+
+so a run that diverges or is interrupted still leaves everything up to the failure behind.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from typing import Protocol, Sequence
+
+import numpy as np
+
+from armftc.controllers.base import State
+from armftc.disturbances import Disturbance
+from armftc.errors import SimulationDivergedError
+from armftc.plants.base import Plant
+from armftc.references import Reference
+
+__all__ = ["SimulationResult", "Observer", "simulate", "control_steps"]
+
+
+class Observer(Protocol):
+    def on_start(self, plant: Plant, controller, result: "SimulationResult") -> None: ...
+    def on_step(self, k: int, plant: Plant, result: "SimulationResult") -> None: ...
+    def on_end(self, result: "SimulationResult", error: BaseException | None) -> None: ...
+
+
+@dataclasses.dataclass
+class SimulationResult:
+    """Time series of one run. Row k is the control instant t_k = k control_dt: the state
+    measured there, the reference, and the command issued then and held until t_{k+1}.
+    Only the first ``n`` rows are filled (all of them unless the run failed)."""
+
+    plant: str
+    controller: str
+    dt: float
+    control_dt: float
+    duration: float
+    t: np.ndarray                 # (N,) s
+    eta: np.ndarray               # (N, 4) world [x, y, z, psi]
+    eta_dot: np.ndarray           # (N, 4)
+    eta_d: np.ndarray             # (N, 4) desired
+    eta_d_dot: np.ndarray         # (N, 4)
+    e: np.ndarray                 # (N, 4) eta_d - eta
+    s: np.ndarray                 # (N, 4) controller's sliding variable (NaN if it has none)
+    tau_cmd: np.ndarray           # (N, 4) body-frame command before saturation
+    tau_applied: np.ndarray       # (N, 4) body-frame force after saturation
+    tau_disturbance: np.ndarray   # (N, 4) body-frame disturbance at t_k
+    nu: np.ndarray                # (N, 4 or 6) body velocity of the plant
+    position: np.ndarray          # (N, 3) world
+    quat: np.ndarray              # (N, 4) [w, x, y, z]
+    rpy: np.ndarray               # (N, 3) roll, pitch, continuous yaw
+    phi_hat: np.ndarray | None    # (N, 32) learned parameters, or None
+    tau_max: np.ndarray           # (4,) saturation limits
+    n: int = 0
+    metrics: dict = dataclasses.field(default_factory=dict)
+    error: str | None = None
+
+    @classmethod
+    def allocate(cls, plant: Plant, controller, n_rows: int, *, control_dt: float,
+                 duration: float) -> "SimulationResult":
+        nan = lambda *shape: np.full((n_rows, *shape), np.nan)  # noqa: E731
+        phi = getattr(controller, "phi_hat", None)
+        return cls(
+            plant=plant.name, controller=getattr(controller, "name", type(controller).__name__),
+            dt=plant.dt, control_dt=control_dt, duration=duration,
+            t=np.full(n_rows, np.nan), eta=nan(4), eta_dot=nan(4), eta_d=nan(4),
+            eta_d_dot=nan(4), e=nan(4), s=nan(4), tau_cmd=nan(4), tau_applied=nan(4),
+            tau_disturbance=nan(4), nu=nan(len(plant.nu)), position=nan(3), quat=nan(4),
+            rpy=nan(3), phi_hat=None if phi is None else nan(len(phi)),
+            tau_max=plant.params.tau_max_array)
+
+    def trimmed(self) -> "SimulationResult":
+        """A copy holding only the filled rows."""
+        n = self.n
+        out = dataclasses.replace(self)
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, np.ndarray) and v.ndim >= 1 and v.shape[0] == len(self.t) \
+                    and f.name != "tau_max":
+                setattr(out, f.name, v[:n].copy())
+        return out
+
+
+def control_steps(control_dt: float, dt: float) -> int:
+    """Plant steps per control period; ValueError unless control_dt is a multiple of dt."""
+    if not isinstance(control_dt, (int, float)) or not math.isfinite(control_dt) or control_dt <= 0:
+        raise ValueError(f"control_dt: expected a finite period > 0 s, got {control_dt!r}")
+    n = round(control_dt / dt)
+    if n < 1 or abs(n * dt - control_dt) > 1e-9 * max(1.0, control_dt):
+        raise ValueError(f"control_dt = {control_dt} s must be an integer multiple of the plant "
+                         f"step dt = {dt} s (for example {max(n, 1) * dt:g} s)")
+    return n
+
+
+def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
+             disturbance: Disturbance | None = None, control_dt: float | None = None,
+             eta0=None, nu0=None, reset: bool = True,
+             observers: Sequence[Observer] = (), reach_threshold: float = 0.05
+             ) -> SimulationResult:
+    """Run the closed loop for ``duration`` seconds and return the time series and metrics.
+
+    Args:
+      plant: any :class:`~armftc.plants.Plant`.
+      controller: an object with ``reset()`` and ``__call__(t, state, reference) -> tau``.
+      reference: callable ``reference(t) -> ReferenceSample``.
+      duration: simulated seconds, > 0.
+      disturbance: if given, installed on the plant (``plant.disturbance``) for this run.
+      control_dt: control period (default: the plant step); an integer multiple of it.
+      eta0, nu0: initial state passed to ``plant.reset`` when ``reset`` is true
+        (default eta0 = reference(0) pose).
+      observers: see the module docstring.
+      reach_threshold: ||s|| level that defines the reaching time metric.
+
+    Raises:
+      ValueError: bad arguments.
+      SimulationDivergedError: non-finite state or command (after observers were closed).
+    """
+    if not isinstance(duration, (int, float)) or not math.isfinite(duration) or duration <= 0:
+        raise ValueError(f"duration: expected a finite number of seconds > 0, got {duration!r}")
+    if not callable(controller) or not hasattr(controller, "reset"):
+        raise ValueError("controller: expected an object with reset() and "
+                         "__call__(t, state, reference) -> tau")
+    control_dt = plant.dt if control_dt is None else control_dt
+    substeps = control_steps(control_dt, plant.dt)
+    n_rows = int(round(duration / control_dt))
+    if n_rows < 1:
+        raise ValueError(f"duration = {duration} s is shorter than one control period "
+                         f"({control_dt} s)")
+    if disturbance is not None:
+        plant.disturbance = disturbance
+    if reset:
+        plant.reset(eta=reference(0.0).eta if eta0 is None else eta0, nu=nu0)
+    controller.reset()
+
+    result = SimulationResult.allocate(plant, controller, n_rows, control_dt=control_dt,
+                                       duration=duration)
+    t0_plant = plant.t
+    error: BaseException | None = None
+    wall0 = time.perf_counter()
+    for obs in observers:
+        obs.on_start(plant, controller, result)
+    try:
+        for k in range(n_rows):
+            t = t0_plant + k * control_dt
+            eta, eta_dot = plant.eta, plant.eta_dot
+            state = State(eta, eta_dot, plant.nu4)
+            ref = reference(t)
+            tau = np.asarray(controller(t, state, ref), dtype=float)
+            if tau.shape != (4,):
+                raise ValueError(f"controller {result.controller!r} returned shape {tau.shape};"
+                                 " expected (4,) body-frame [X, Y, Z, N]")
+            result.t[k] = t
+            result.eta[k] = eta
+            result.eta_dot[k] = eta_dot
+            result.eta_d[k] = ref.eta
+            result.eta_d_dot[k] = ref.eta_dot
+            result.e[k] = ref.eta - eta
+            s = getattr(controller, "s", None)
+            if s is not None:
+                result.s[k] = s
+            if result.phi_hat is not None:
+                result.phi_hat[k] = controller.phi_hat
+            result.nu[k] = plant.nu
+            result.position[k] = plant.position
+            result.quat[k] = plant.quat
+            result.rpy[k] = plant.rpy
+            result.tau_cmd[k] = tau
+            for _ in range(substeps):
+                plant.step(tau)
+            result.tau_applied[k] = plant.tau_applied
+            result.tau_disturbance[k] = plant.tau_disturbance
+            result.n = k + 1
+            for obs in observers:
+                obs.on_step(k, plant, result)
+    except BaseException as exc:  # noqa: BLE001 - re-raised below, after flushing
+        error = exc
+        result.error = f"{type(exc).__name__}: {exc}"
+        if not isinstance(exc, SimulationDivergedError) and isinstance(exc, FloatingPointError):
+            error = SimulationDivergedError(plant.t, plant.state_vector(), str(exc))
+    finally:
+        wall = time.perf_counter() - wall0
+        from armftc.metrics import compute_metrics  # local: metrics imports the result type
+        result.metrics = compute_metrics(result, wall_time=wall, reach_threshold=reach_threshold)
+        for obs in observers:
+            try:
+                obs.on_end(result, error)
+            except Exception:  # an observer failing must not hide the run's own error
+                if error is None:
+                    raise
+    if error is not None:
+        raise error
+    return result
