@@ -1,0 +1,70 @@
+"""Controllers behind one interface (see :mod:`armftc.controllers.base`).
+
+Built in: "armftc" (adaptive ARM-FTC), "known" (ARM-FTC with phi_hat frozen at phi_bar),
+"rise" (RISE baseline). Any other controller is named "module:Class" (or "path/to/file.py:Class"),
+constructed as ``Class(params)`` if it accepts a parameter argument, else ``Class()``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import inspect
+import sys
+from pathlib import Path
+
+from armftc.controllers.armftc import ARMFTC, ARMFTCGains, KnownParameterFTC
+from armftc.controllers.base import Controller, State
+from armftc.controllers.rise import RISE, RISEGains
+
+__all__ = ["Controller", "State", "ARMFTC", "ARMFTCGains", "KnownParameterFTC", "RISE",
+           "RISEGains", "CONTROLLERS", "make_controller", "load_object"]
+
+CONTROLLERS = {"armftc": ARMFTC, "known": KnownParameterFTC, "rise": RISE}
+
+
+def load_object(spec: str):
+    """Import ``module:attr`` or ``path/to/file.py:attr``; ValueError if it cannot."""
+    module_name, sep, attr = spec.partition(":")
+    if not sep or not module_name or not attr:
+        raise ValueError(f"expected 'module:Class' or 'file.py:Class', got {spec!r}")
+    try:
+        if module_name.endswith(".py"):
+            path = Path(module_name)
+            if not path.is_file():
+                raise ValueError(f"controller file not found: {path}")
+            mod_spec = importlib.util.spec_from_file_location(path.stem, path)
+            module = importlib.util.module_from_spec(mod_spec)
+            sys.modules.setdefault(path.stem, module)
+            mod_spec.loader.exec_module(module)
+        else:
+            if "" not in sys.path and str(Path.cwd()) not in sys.path:
+                sys.path.insert(0, str(Path.cwd()))  # like `python -m`: the cwd is importable
+            module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise ValueError(f"cannot import {module_name!r} for {spec!r}: {exc}") from None
+    try:
+        return getattr(module, attr)
+    except AttributeError:
+        raise ValueError(f"{module_name!r} has no attribute {attr!r}") from None
+
+
+def make_controller(name: str, params=None, **kwargs):
+    """Controller by name ("armftc", "known", "rise") or by "module:Class"."""
+    if name in CONTROLLERS:
+        return CONTROLLERS[name](params, **kwargs)
+    if ":" not in name:
+        raise ValueError(f"unknown controller {name!r}; expected one of "
+                         f"{', '.join(CONTROLLERS)} or 'module:Class'")
+    factory = load_object(name)
+    if not callable(factory):
+        raise ValueError(f"{name!r} is not callable")
+    try:
+        takes_params = "params" in inspect.signature(factory).parameters
+    except (TypeError, ValueError):
+        takes_params = False
+    ctrl = factory(params, **kwargs) if takes_params else factory(**kwargs)
+    if not callable(ctrl) or not hasattr(ctrl, "reset"):
+        raise ValueError(f"{name!r} did not build a controller: expected reset() and "
+                         "__call__(t, state, reference) -> tau")
+    return ctrl
