@@ -1,0 +1,482 @@
+"""Rerun recordings of a run: one ``.rrd`` per run, on the duration timeline ``sim_time``.
+
+:class:`RerunLogger` is a :mod:`runner <armftc.runner>` observer. It never logs one call per
+physics step: ``on_step`` only counts rows (the rows already live in the
+:class:`~armftc.runner.SimulationResult`), and every ``chunk_rows`` rows the new slice goes
+out in one ``send_columns`` call per entity. ``on_end`` always sends the rest, the metrics
+and, for a failed run, the error, then flushes the stream, so a run that diverged or was
+interrupted still leaves a readable recording of everything up to the failure.
+
+Entity paths (the constants below; values per row unless marked static):
+
+  world                      static z-up view coordinates
+  world/vehicle              Transform3D: position and orientation of the body origin
+  world/vehicle/hull/*       static: shapes built from the MJCF geoms of body "auv"
+  world/path/desired         static line strip of the reference path
+  world/path/actual          line strip of the path flown so far (every ``trail_period`` s)
+  error/{x,y,z,psi}          eta_d - eta, m and rad
+  s_norm                     ||s|| of the controller (when it has ``s``)
+  thrust/{X,Y,Z,N}           [commanded, applied] body-frame force/moment, N and N m
+  thrust/{X,Y,Z,N}/limit     [+tau_max, -tau_max], two rows spanning the run
+  phi_hat                    the 32 learned parameters (when the controller has them)
+  attitude                   [roll, pitch], rad
+  disturbance                body-frame [X, Y, Z, N] of the disturbance
+  metrics                    TextDocument (markdown) written at the end
+  error_message              TextDocument, only when the run failed
+  camera/chase               frames of :class:`armftc.rendering.FrameRenderer`
+
+Typical use (the Rerun example pattern)::
+
+    parser = argparse.ArgumentParser(); rr.script_add_args(parser)
+    parser.set_defaults(save="helix.rrd")          # a file unless --serve / --connect
+    args = parser.parse_args()
+    rec = rr.script_setup(args, "armftc_helix",
+                          default_blueprint=make_blueprint(has_phi=True, has_video=True))
+    try:
+        simulate(..., observers=[RerunLogger(rec)])
+    finally:
+        rr.script_teardown(args)
+
+or ``rec = open_recording("run.rrd", blueprint=make_blueprint(...))`` without argparse.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from armftc.assets import MODELS_DIR
+from armftc.metrics import AXES, format_table
+
+__all__ = ["RerunLogger", "make_blueprint", "open_recording", "metrics_markdown",
+           "read_recording", "hull_shapes",
+           "TIMELINE", "VEHICLE", "DESIRED_PATH", "ACTUAL_PATH", "ERROR", "S_NORM", "THRUST",
+           "PHI_HAT", "ATTITUDE", "DISTURBANCE", "METRICS", "ERROR_MESSAGE", "CAMERA"]
+
+TIMELINE = "sim_time"
+WORLD = "world"
+VEHICLE = "world/vehicle"
+HULL = "world/vehicle/hull"
+DESIRED_PATH = "world/path/desired"
+ACTUAL_PATH = "world/path/actual"
+ERROR = "error"                  # error/x, error/y, error/z, error/psi
+S_NORM = "s_norm"
+THRUST = "thrust"                # thrust/X ... thrust/N and thrust/<axis>/limit
+PHI_HAT = "phi_hat"
+ATTITUDE = "attitude"
+DISTURBANCE = "disturbance"
+METRICS = "metrics"
+ERROR_MESSAGE = "error_message"
+CAMERA = "camera/chase"
+
+THRUST_AXES = ("X", "Y", "Z", "N")
+
+_DESIRED_COLOR = (80, 200, 255)
+_ACTUAL_COLOR = (255, 140, 0)
+_LIMIT_COLOR = (150, 150, 150)
+
+
+# ----------------------------------------------------------------------------- blueprint
+def make_blueprint(*, has_phi: bool = True, has_video: bool = False,
+                   has_s: bool = True) -> rrb.Blueprint:
+    """The default layout: 3-D scene, camera and metrics on the left; error, ||s||, thrust,
+    learned parameters, attitude and disturbance on the right."""
+    left: list = [rrb.Spatial3DView(origin=WORLD, name="scene")]
+    if has_video:
+        left.append(rrb.Spatial2DView(origin=CAMERA, name="chase camera"))
+    left.append(rrb.TextDocumentView(origin=METRICS, name="metrics"))
+
+    error = rrb.TimeSeriesView(origin=ERROR, name="tracking error [m, rad]")
+    top = [error]
+    if has_s:
+        top.append(rrb.TimeSeriesView(origin=S_NORM, name="||s||"))
+    thrust = rrb.Tabs(*[rrb.TimeSeriesView(origin=f"{THRUST}/{a}", name=f"thrust {a}")
+                        for a in THRUST_AXES], name="thrust")
+    bottom: list = [thrust]
+    if has_phi:
+        bottom.append(rrb.TimeSeriesView(origin=PHI_HAT, name="phi_hat",
+                                         plot_legend=rrb.PlotLegend(visible=False)))
+    bottom.append(rrb.Tabs(rrb.TimeSeriesView(origin=ATTITUDE, name="roll, pitch [rad]"),
+                           rrb.TimeSeriesView(origin=DISTURBANCE, name="disturbance"),
+                           name="attitude / disturbance"))
+    right = rrb.Vertical(rrb.Horizontal(*top), rrb.Grid(*bottom))
+    return rrb.Blueprint(
+        rrb.Horizontal(rrb.Vertical(*left, row_shares=[3, 2, 1][:len(left)]), right,
+                       column_shares=[1, 1]),
+        rrb.TimePanel(state="expanded"),
+        collapse_panels=False,
+    )
+
+
+def open_recording(path: str | Path, *, application_id: str = "armftc",
+                   recording_id: str | None = None,
+                   blueprint: rrb.Blueprint | None = None) -> rr.RecordingStream:
+    """A new recording stream that saves to ``path`` (an ``.rrd`` file).
+
+    The path is checked before anything is written, so bad input leaves an existing file
+    untouched. Call ``rec.disconnect()`` at the end to write the file's footer (a file without
+    it, e.g. after a crash, is still readable).
+    """
+    p = Path(path)
+    if p.suffix != ".rrd":
+        raise ValueError(f"recording path: expected a file name ending in .rrd, got {str(p)!r}")
+    if p.is_dir():
+        raise ValueError(f"recording path {str(p)!r} is a directory; expected a .rrd file name")
+    if not p.parent.is_dir():
+        raise ValueError(f"recording path {str(p)!r}: folder {str(p.parent)!r} does not exist")
+    if not isinstance(application_id, str) or not application_id:
+        raise ValueError(f"application_id: expected a non-empty string, got {application_id!r}")
+    rec = rr.RecordingStream(application_id, recording_id=recording_id)
+    rec.save(p, default_blueprint=blueprint)
+    return rec
+
+
+def read_recording(path: str | Path) -> dict[str, dict]:
+    """What a ``.rrd`` file holds, per entity path (without the leading "/"):
+    ``{"rows": temporal rows, "static": static rows, "times": sorted sim_time values (s),
+    "chunks": [rerun.chunk.Chunk, ...]}``. Reads files without a footer too (a run that
+    crashed before ``disconnect``)."""
+    import warnings
+
+    import pyarrow as pa
+    from rerun.chunk import RrdReader
+
+    out: dict[str, dict] = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # "no footer" for files of interrupted runs
+        reader = RrdReader(str(path))
+    for ch in reader.stream():
+        e = out.setdefault(ch.entity_path.lstrip("/"),
+                           {"rows": 0, "static": 0, "times": [], "chunks": []})
+        e["chunks"].append(ch)
+        if ch.is_static:
+            e["static"] += ch.num_rows
+            continue
+        e["rows"] += ch.num_rows
+        if TIMELINE in ch.timeline_names:
+            col = ch.to_record_batch().column(TIMELINE).cast(pa.int64())
+            e["times"].extend(v * 1e-9 for v in col.to_pylist())
+    for e in out.values():
+        e["times"] = sorted(e["times"])
+    return out
+
+
+# ----------------------------------------------------------------------------- hull shapes
+def _rgb(rgba) -> tuple[int, int, int, int]:
+    return tuple(int(round(255 * float(np.clip(c, 0, 1)))) for c in rgba)
+
+
+def _xyzw(wxyz) -> np.ndarray:
+    return np.array([wxyz[1], wxyz[2], wxyz[3], wxyz[0]], dtype=float)
+
+
+def _rotate(wxyz, v) -> np.ndarray:
+    w, x, y, z = wxyz
+    q = np.array([x, y, z])
+    v = np.asarray(v, dtype=float)
+    return v + 2.0 * np.cross(q, np.cross(q, v) + w * v)
+
+
+def _default_hull() -> list[tuple[str, object]]:
+    """A torpedo-like stand-in (ellipsoid hull, four fins) when no MJCF model is found."""
+    return [
+        ("body", rr.Ellipsoids3D(half_sizes=[[0.8, 0.2, 0.2]], colors=[(240, 180, 40)],
+                                 fill_mode="solid")),
+        ("fins", rr.Boxes3D(centers=[[-0.65, 0, 0.22], [-0.65, 0, -0.22], [-0.65, 0.22, 0],
+                                     [-0.65, -0.22, 0]],
+                            half_sizes=[[0.1, 0.01, 0.08], [0.1, 0.01, 0.08],
+                                        [0.1, 0.08, 0.01], [0.1, 0.08, 0.01]],
+                            colors=[(60, 60, 60)], fill_mode="solid")),
+    ]
+
+
+def hull_shapes(model_file: str | Path | None = "auv.xml", *,
+                body: str = "auv") -> list[tuple[str, object]]:
+    """Rerun archetypes, in the body frame of ``body``, for the visible geoms of that body
+    and its descendants in an MJCF file (the default stand-in when the file does not exist
+    or is None). Returns (name, archetype) pairs to log statically under the hull entity."""
+    if model_file is None:
+        return _default_hull()
+    p = Path(model_file)
+    if not p.is_absolute() and not p.exists():
+        p = MODELS_DIR / p
+    if not p.is_file():
+        return _default_hull()
+    import mujoco  # here, so that importing this module does not bind MuJoCo's GL backend
+
+    m = mujoco.MjModel.from_xml_path(str(p))
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    try:
+        root = m.body(body).id
+    except KeyError:
+        raise ValueError(f"{p}: no body named {body!r} to draw the vehicle from") from None
+    # world pose of the root body, to express geoms in its frame
+    r_pos, r_mat = d.xpos[root].copy(), d.xmat[root].reshape(3, 3).copy()
+
+    def in_root(i):
+        pos = r_mat.T @ (d.geom_xpos[i] - r_pos)
+        mat = r_mat.T @ d.geom_xmat[i].reshape(3, 3)
+        q = np.empty(4)
+        mujoco.mju_mat2Quat(q, mat.ravel())
+        return pos, q
+
+    def descends(b):
+        while b != 0:
+            if b == root:
+                return True
+            b = m.body_parentid[b]
+        return root == 0
+
+    out: list[tuple[str, object]] = []
+    G = mujoco.mjtGeom
+    for i in range(m.ngeom):
+        if not descends(m.geom_bodyid[i]) or m.geom_group[i] >= 3 or m.geom_rgba[i][3] <= 0:
+            continue
+        name = m.geom(i).name or f"geom{i}"
+        pos, q = in_root(i)
+        size, color = m.geom_size[i], [_rgb(m.geom_rgba[i])]
+        t = m.geom_type[i]
+        if t == G.mjGEOM_SPHERE:
+            arch = rr.Ellipsoids3D(centers=[pos], radii=[size[0]], colors=color,
+                                   fill_mode="solid")
+        elif t == G.mjGEOM_ELLIPSOID:
+            arch = rr.Ellipsoids3D(centers=[pos], half_sizes=[size[:3]], quaternions=[_xyzw(q)],
+                                   colors=color, fill_mode="solid")
+        elif t == G.mjGEOM_BOX:
+            arch = rr.Boxes3D(centers=[pos], half_sizes=[size[:3]], quaternions=[_xyzw(q)],
+                              colors=color, fill_mode="solid")
+        elif t == G.mjGEOM_CAPSULE:  # Rerun: from the origin to length along +z
+            start = pos - _rotate(q, [0.0, 0.0, size[1]])
+            arch = rr.Capsules3D(translations=[start], lengths=[2 * size[1]], radii=[size[0]],
+                                 quaternions=[_xyzw(q)], colors=color)
+        elif t == G.mjGEOM_CYLINDER:
+            arch = rr.Cylinders3D(centers=[pos], lengths=[2 * size[1]], radii=[size[0]],
+                                  quaternions=[_xyzw(q)], colors=color, fill_mode="solid")
+        elif t == G.mjGEOM_MESH:
+            mid = m.geom_dataid[i]
+            v0, nv = m.mesh_vertadr[mid], m.mesh_vertnum[mid]
+            f0, nf = m.mesh_faceadr[mid], m.mesh_facenum[mid]
+            mat = np.empty(9)
+            mujoco.mju_quat2Mat(mat, q)
+            verts = m.mesh_vert[v0:v0 + nv] @ mat.reshape(3, 3).T + pos
+            arch = rr.Mesh3D(vertex_positions=verts, triangle_indices=m.mesh_face[f0:f0 + nf],
+                             albedo_factor=color[0])
+        else:
+            continue
+        out.append((name, arch))
+    return out or _default_hull()
+
+
+# ----------------------------------------------------------------------------- metrics text
+def _num(v) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else f"{v:.4g}"
+    if isinstance(v, (list, tuple)):
+        return ", ".join(_num(x) for x in v)
+    return str(v)
+
+
+def metrics_markdown(metrics: dict, error: str | None = None) -> str:
+    """A markdown document of a run's metrics (and its error, if it failed)."""
+    lines = ["# Run", ""]
+    if error:
+        lines += [f"**Run failed:** `{error}`", ""]
+    else:
+        lines += ["Completed." if metrics.get("completed") else "Not completed.", ""]
+    lines += ["| metric | value |", "|---|---|"]
+    lines += [f"| {k} | {_num(v)} |" for k, v in metrics.items()]
+    try:
+        table = format_table([metrics])
+    except (KeyError, TypeError, ValueError):
+        table = None
+    if table:
+        lines += ["", "```", table, "```"]
+    lines += ["", f"Per-axis lists are [{', '.join(AXES)}] (error) or [X, Y, Z, N] (thrust)."]
+    return "\n".join(lines)
+
+
+# ----------------------------------------------------------------------------- the observer
+class RerunLogger:
+    """Observer that writes a run into a Rerun recording (see the module docstring).
+
+    Args:
+      recording: the stream to write to (``rr.script_setup`` or :func:`open_recording`);
+        None uses the global recording.
+      decimation: log every ``decimation``-th control row (rows 0, d, 2d, ...).
+      chunk_rows: control rows per ``send_columns`` batch.
+      model: MJCF file whose body "auv" gives the hull shapes (None: a simple stand-in).
+      trail_period: simulated seconds between updates of the flown path line.
+      reference: optional ``reference(t)``; when given, the full desired path is logged at
+        the start (else at the end, from the rows).
+    """
+
+    def __init__(self, recording: rr.RecordingStream | None = None, *, decimation: int = 1,
+                 chunk_rows: int = 1000, model: str | Path | None = "auv.xml",
+                 trail_period: float = 0.2, reference=None):
+        if recording is not None and not isinstance(recording, rr.RecordingStream):
+            raise ValueError(f"recording: expected a rerun.RecordingStream or None, got "
+                             f"{type(recording).__name__}")
+        for name, v in (("decimation", decimation), ("chunk_rows", chunk_rows)):
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+                raise ValueError(f"{name}: expected an integer >= 1, got {v!r}")
+        if not isinstance(trail_period, (int, float)) or not trail_period > 0:
+            raise ValueError(f"trail_period: expected seconds > 0, got {trail_period!r}")
+        if reference is not None and not callable(reference):
+            raise ValueError("reference: expected a callable reference(t) -> ReferenceSample")
+        self.recording = recording
+        self.decimation = int(decimation)
+        self.chunk_rows = int(chunk_rows)
+        self.trail_period = float(trail_period)
+        self.reference = reference
+        self._hull = hull_shapes(model)  # validated now, before a run opens anything
+        self._sent = 0          # next row index (a multiple of decimation) not yet sent
+        self._pending = 0       # rows filled since the last send
+        self._trail_next = 0.0  # simulated time of the next flown-path update
+        self._has_s = False
+        self.rows_sent = 0
+
+    # ------------------------------------------------------------------ helpers
+    def _rec(self):
+        return {} if self.recording is None else {"recording": self.recording}
+
+    def _log(self, path, *archetypes, static=False):
+        rr.log(path, *archetypes, static=static, **self._rec())
+
+    def _send(self, path, t, columns):
+        rr.send_columns(path, indexes=[rr.TimeColumn(TIMELINE, duration=t)], columns=columns,
+                        **self._rec())
+
+    # ------------------------------------------------------------------ observer
+    def on_start(self, plant, controller, result) -> None:
+        self._sent = 0
+        self._pending = 0
+        self.rows_sent = 0
+        self._has_s = getattr(controller, "s", None) is not None
+        t0 = float(plant.t)
+        self._t0 = t0
+        self._trail_next = t0
+        self._trail_last = -1
+        self._log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        self._log(VEHICLE, rr.TransformAxes3D(0.5), static=True)
+        for name, arch in self._hull:
+            self._log(f"{HULL}/{name}", arch, static=True)
+        # series styles
+        for a in AXES:
+            self._log(f"{ERROR}/{a}", rr.SeriesLines(names=[f"e_{a}"]), static=True)
+        if self._has_s:
+            self._log(S_NORM, rr.SeriesLines(names=["||s||"]), static=True)
+        lim = np.asarray(result.tau_max, dtype=float)
+        t_span = np.array([t0, t0 + float(result.duration)])
+        for i, a in enumerate(THRUST_AXES):
+            self._log(f"{THRUST}/{a}", rr.SeriesLines(names=["commanded", "applied"],
+                                                      colors=[(90, 160, 255), (255, 120, 40)]),
+                      static=True)
+            self._log(f"{THRUST}/{a}/limit", rr.SeriesLines(names=["+max", "-max"],
+                                                            colors=[_LIMIT_COLOR] * 2),
+                      static=True)
+            self._send(f"{THRUST}/{a}/limit", t_span,
+                       rr.Scalars.columns(scalars=np.tile([lim[i], -lim[i]], (2, 1))))
+        if result.phi_hat is not None:
+            self._log(PHI_HAT, rr.SeriesLines(
+                names=[f"phi_hat[{j}]" for j in range(result.phi_hat.shape[1])]), static=True)
+        self._log(ATTITUDE, rr.SeriesLines(names=["roll", "pitch"]), static=True)
+        self._log(DISTURBANCE, rr.SeriesLines(names=list(THRUST_AXES)), static=True)
+        if self.reference is not None:
+            ts = np.linspace(t0, t0 + float(result.duration),
+                             max(2, int(math.ceil(50 * float(result.duration))) + 1))
+            pts = np.array([np.asarray(self.reference(t).eta, dtype=float)[:3] for t in ts])
+            self._log_desired(pts)
+
+    def _log_desired(self, pts):
+        self._log(DESIRED_PATH, rr.LineStrips3D([pts], colors=[_DESIRED_COLOR], radii=[0.01]),
+                  static=True)
+
+    def on_step(self, k: int, plant, result) -> None:
+        self._pending += 1
+        if self._pending >= self.chunk_rows:
+            self.send_pending(result)
+
+    def send_pending(self, result, *, final: bool = False) -> None:
+        """Send the rows filled since the last call (``on_step`` calls it every chunk)."""
+        self._pending = 0
+        if result.n:
+            self._send_trail(result, result.n, final=final)
+        n, d = result.n, self.decimation
+        if n <= self._sent:
+            return
+        idx = slice(self._sent, n, d)
+        self._sent = ((n + d - 1) // d) * d
+        t = result.t[idx]
+        if len(t) == 0:
+            return
+        self.rows_sent += len(t)
+        self._send(VEHICLE, t, rr.Transform3D.columns(
+            translation=result.position[idx], quaternion=result.quat[idx][:, [1, 2, 3, 0]]))
+        e = result.e[idx]
+        for i, a in enumerate(AXES):
+            self._send(f"{ERROR}/{a}", t, rr.Scalars.columns(scalars=e[:, i]))
+        if self._has_s:
+            self._send(S_NORM, t, rr.Scalars.columns(
+                scalars=np.linalg.norm(result.s[idx], axis=1)))
+        tc, ta = result.tau_cmd[idx], result.tau_applied[idx]
+        for i, a in enumerate(THRUST_AXES):
+            self._send(f"{THRUST}/{a}", t, rr.Scalars.columns(
+                scalars=np.stack([tc[:, i], ta[:, i]], axis=1)))
+        if result.phi_hat is not None:
+            self._send(PHI_HAT, t, rr.Scalars.columns(scalars=result.phi_hat[idx]))
+        self._send(ATTITUDE, t, rr.Scalars.columns(scalars=result.rpy[idx][:, :2]))
+        self._send(DISTURBANCE, t, rr.Scalars.columns(scalars=result.tau_disturbance[idx]))
+
+    def _send_trail(self, result, n: int, *, final: bool = False) -> None:
+        """The flown path as a line strip, one row every ``trail_period`` simulated seconds
+        (and, with ``final``, one at the last row), each holding the path up to then, thinned
+        to at most 20 points per simulated second."""
+        cdt = result.control_dt
+        stride = max(1, int(round(0.05 / cdt)))
+        last = n - 1
+        rows = []
+        while self._trail_next <= result.t[last] + 1e-9:
+            rows.append(min(last, int(round((self._trail_next - self._t0) / cdt))))
+            self._trail_next += self.trail_period
+        if final and (not rows or rows[-1] != last) and self._trail_last != last:
+            rows.append(last)
+        if not rows:
+            return
+        self._trail_last = rows[-1]
+        strips = []
+        for k in rows:
+            pts = result.position[:k + 1:stride]
+            strips.append(pts if k % stride == 0 else np.vstack([pts, result.position[k]]))
+        self._send(ACTUAL_PATH, result.t[rows], rr.LineStrips3D.columns(
+            strips=strips, colors=[_ACTUAL_COLOR] * len(strips), radii=[0.01] * len(strips)))
+
+    def on_end(self, result, error: BaseException | None) -> None:
+        try:
+            self.send_pending(result, final=True)
+            n = result.n
+            if n and self.reference is None:
+                self._log_desired(result.eta_d[:n, :3])
+            msg = result.error or (None if error is None else f"{type(error).__name__}: {error}")
+            self._log(METRICS, rr.TextDocument(metrics_markdown(result.metrics, msg),
+                                               media_type=rr.MediaType.MARKDOWN), static=True)
+            if msg:
+                self._log(ERROR_MESSAGE, rr.TextDocument(
+                    f"# Run failed\n\nat t = {result.t[n - 1] if n else 0.0:.4f} s "
+                    f"(last logged row {n - 1})\n\n```\n{msg}\n```",
+                    media_type=rr.MediaType.MARKDOWN), static=True)
+        finally:
+            self._flush_stream()
+
+    def _flush_stream(self) -> None:
+        rec = self.recording if self.recording is not None else rr.get_global_data_recording()
+        if rec is not None:
+            rec.flush()  # blocking until the data is written to the sink

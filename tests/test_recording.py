@@ -1,0 +1,224 @@
+"""Rerun recordings: written in batches, read back, complete up to a failure."""
+
+from __future__ import annotations
+
+import math
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+import rerun as rr
+import rerun.blueprint as rrb
+
+import armftc
+from armftc.recording import (ACTUAL_PATH, ATTITUDE, DESIRED_PATH, DISTURBANCE, ERROR,
+                              ERROR_MESSAGE, METRICS, PHI_HAT, S_NORM, THRUST, VEHICLE,
+                              RerunLogger, make_blueprint, open_recording, read_recording)
+
+DT = 1e-3
+PER_ROW = [VEHICLE, *(f"{ERROR}/{a}" for a in ("x", "y", "z", "psi")), S_NORM,
+           *(f"{THRUST}/{a}" for a in "XYZN"), PHI_HAT, ATTITUDE, DISTURBANCE]
+
+
+class PD:
+    """World-frame PD rotated into the body frame; ``s`` and a fake ``phi_hat`` so that
+    every logged series exists. ``nan_after`` makes it diverge."""
+
+    name = "pd"
+
+    def __init__(self, *, nan_after: float | None = None, adaptive: bool = True):
+        self.nan_after = nan_after
+        self.s = np.zeros(4)
+        if adaptive:
+            self.phi_hat = np.zeros(32)
+
+    def reset(self):
+        self.s = np.zeros(4)
+
+    def __call__(self, t, state, ref):
+        e, ed = ref.eta - state.eta, ref.eta_dot - state.eta_dot
+        self.s = ed + e
+        if hasattr(self, "phi_hat"):
+            self.phi_hat = np.full(32, t)
+        if self.nan_after is not None and t >= self.nan_after:
+            return np.full(4, np.nan)
+        f = 200.0 * e + 100.0 * ed
+        c, s = math.cos(state.eta[3]), math.sin(state.eta[3])
+        return np.array([c * f[0] + s * f[1], -s * f[0] + c * f[1], f[2], f[3]])
+
+
+class Bomb:
+    """Observer that raises ``exc`` after step ``k``."""
+
+    def __init__(self, k, exc):
+        self.k, self.exc = k, exc
+
+    def on_start(self, *a):
+        pass
+
+    def on_step(self, k, plant, result):
+        if k == self.k:
+            raise self.exc
+
+    def on_end(self, *a):
+        pass
+
+
+def _text(entity):
+    col = entity["chunks"][0].to_record_batch().column("TextDocument:text")
+    v = col.to_pylist()[0]
+    return v[0] if isinstance(v, list) else v
+
+
+def _run(path, duration, *, controller=None, observers=(), **logger_kw):
+    rec = open_recording(path, blueprint=make_blueprint(has_phi=True))
+    logger = RerunLogger(rec, **logger_kw)
+    try:
+        armftc.simulate(armftc.SimplifiedPlant(dt=DT), controller or PD(), armftc.Helix(),
+                        duration, observers=[logger, *observers])
+    finally:
+        rec.flush()
+    return rec, logger
+
+
+@pytest.mark.parametrize("decimation, chunk_rows", [(1, 1000), (3, 100), (7, 64)])
+def test_rows_match_run_length_and_decimation(tmp_path, decimation, chunk_rows):
+    path = tmp_path / "run.rrd"
+    rec, logger = _run(path, 0.5, decimation=decimation, chunk_rows=chunk_rows)
+    rec.disconnect()
+    data = read_recording(path)
+    n_rows = 500
+    expected = math.ceil(n_rows / decimation)
+    assert logger.rows_sent == expected
+    for ent in PER_ROW:
+        assert data[ent]["rows"] == expected, ent
+        np.testing.assert_allclose(data[ent]["times"], np.arange(0, n_rows, decimation) * DT,
+                                   atol=1e-9)
+    # saturation limits span the run; the paths and the hull are there
+    for a in "XYZN":
+        np.testing.assert_allclose(data[f"{THRUST}/{a}/limit"]["times"], [0.0, 0.5])
+    assert data[DESIRED_PATH]["static"] == 1
+    assert data[ACTUAL_PATH]["rows"] >= 3
+    assert data[ACTUAL_PATH]["times"][-1] == pytest.approx((n_rows - 1) * DT)
+    assert any(k.startswith(f"{VEHICLE}/hull/") for k in data)
+    doc = _text(data[METRICS])
+    assert "rms_error" in doc and "Completed" in doc
+    assert ERROR_MESSAGE not in data
+
+
+def test_batched_not_per_step(tmp_path):
+    """One chunk per entity per batch: 500 rows in chunks of 100 give about 5 chunks."""
+    path = tmp_path / "run.rrd"
+    rec, _ = _run(path, 0.5, chunk_rows=100)
+    rec.disconnect()
+    chunks = read_recording(path)[f"{ERROR}/x"]["chunks"]
+    temporal = [c for c in chunks if not c.is_static]
+    assert 1 <= len(temporal) <= 6
+    assert sum(c.num_rows for c in temporal) == 500
+
+
+def test_controller_without_s_or_phi(tmp_path):
+    class Plain:
+        name = "plain"
+
+        def reset(self):
+            pass
+
+        def __call__(self, t, state, ref):
+            return np.zeros(4)
+
+    path = tmp_path / "run.rrd"
+    rec, _ = _run(path, 0.1, controller=Plain())
+    rec.disconnect()
+    data = read_recording(path)
+    assert PHI_HAT not in data and S_NORM not in data
+    assert data[f"{ERROR}/x"]["rows"] == 100
+
+
+@pytest.mark.parametrize("exc", [RuntimeError("boom"), KeyboardInterrupt()],
+                         ids=["exception", "keyboard-interrupt"])
+def test_interrupted_run_leaves_readable_recording(tmp_path, exc):
+    path = tmp_path / "run.rrd"
+    rec = open_recording(path)
+    with pytest.raises(type(exc)):
+        armftc.simulate(armftc.SimplifiedPlant(dt=DT), PD(), armftc.Helix(), 1.0,
+                        observers=[RerunLogger(rec, chunk_rows=100), Bomb(250, exc)])
+    # no disconnect: the file has no footer, as after a crash, and must still read back
+    data = read_recording(path)
+    for ent in PER_ROW:
+        assert data[ent]["rows"] == 251, ent
+        assert data[ent]["times"][-1] == pytest.approx(0.25)
+    assert type(exc).__name__ in _text(data[ERROR_MESSAGE])
+    assert "failed" in _text(data[METRICS])
+    rec.disconnect()
+
+
+def test_diverged_run_leaves_rows_up_to_failure(tmp_path):
+    path = tmp_path / "run.rrd"
+    rec = open_recording(path)
+    with pytest.raises(armftc.SimulationDivergedError):
+        armftc.simulate(armftc.SimplifiedPlant(dt=DT), PD(nan_after=0.3), armftc.Helix(), 1.0,
+                        observers=[RerunLogger(rec, chunk_rows=128)])
+    data = read_recording(path)
+    # the row at t = 0.3 s issued the NaN command and was never completed
+    assert data[f"{ERROR}/x"]["rows"] == 300
+    assert data[f"{ERROR}/x"]["times"][-1] == pytest.approx(0.299)
+    assert "SimulationDivergedError" in _text(data[ERROR_MESSAGE])
+    rec.disconnect()
+
+
+def test_bad_input_leaves_existing_file_alone(tmp_path):
+    good = tmp_path / "keep.rrd"
+    rec, _ = _run(good, 0.05)
+    rec.disconnect()
+    before = good.read_bytes()
+    with pytest.raises(ValueError, match=r"\.rrd"):
+        open_recording(tmp_path / "keep.txt")
+    with pytest.raises(ValueError, match="does not exist"):
+        open_recording(tmp_path / "missing" / "keep.rrd")
+    (tmp_path / "dir.rrd").mkdir()
+    with pytest.raises(ValueError, match="directory"):
+        open_recording(tmp_path / "dir.rrd")
+    for kw in ({"decimation": 0}, {"chunk_rows": 2.5}, {"trail_period": -1},
+               {"reference": 3}):
+        with pytest.raises(ValueError):
+            RerunLogger(None, **kw)
+    with pytest.raises(ValueError, match="RecordingStream"):
+        RerunLogger("keep.rrd")
+    assert good.read_bytes() == before
+
+
+@pytest.mark.parametrize("has_phi, has_video", [(True, True), (False, False)])
+def test_blueprint_is_saved_with_the_recording(tmp_path, has_phi, has_video):
+    bp = make_blueprint(has_phi=has_phi, has_video=has_video)
+    assert isinstance(bp, rrb.Blueprint)
+    path = tmp_path / "run.rrd"
+    rec, _ = _run(path, 0.05)
+    rec.disconnect()
+    from rerun.chunk import RrdReader
+    assert RrdReader(str(path)).blueprints()
+
+
+def test_reference_gives_the_full_desired_path_at_start(tmp_path):
+    path = tmp_path / "run.rrd"
+    rec = open_recording(path)
+    with pytest.raises(RuntimeError):
+        armftc.simulate(armftc.SimplifiedPlant(dt=DT), PD(), armftc.Helix(), 2.0,
+                        observers=[RerunLogger(rec, reference=armftc.Helix()),
+                                   Bomb(10, RuntimeError("stop"))])
+    rec.disconnect()
+    strip = read_recording(path)[DESIRED_PATH]["chunks"][0].to_record_batch()
+    pts = strip.column("LineStrips3D:strips").to_pylist()[0][0]
+    assert len(pts) == 101  # 50 points per second over the whole 2 s, not just 10 rows
+    np.testing.assert_allclose(pts[-1], armftc.Helix()(2.0).eta[:3], atol=1e-6)
+
+
+@pytest.mark.skipif(shutil.which("rerun") is None, reason="rerun CLI not installed")
+def test_rerun_cli_verifies_file(tmp_path):
+    path = tmp_path / "run.rrd"
+    rec, _ = _run(path, 0.1)
+    rec.disconnect()
+    p = subprocess.run(["rerun", "rrd", "verify", str(path)], capture_output=True, text=True,
+                       timeout=60)
+    assert p.returncode == 0, p.stderr
