@@ -5,7 +5,16 @@ from __future__ import annotations
 from armftc.plants.base import Plant
 from armftc.plants.simplified import SimplifiedPlant
 
-__all__ = ["Plant", "SimplifiedPlant", "make_plant", "PLANTS"]
+__all__ = ["Plant", "SimplifiedPlant", "MujocoPlant", "make_plant", "PLANTS"]
+
+
+def __getattr__(name: str):
+    # MujocoPlant is imported lazily so that ``import armftc`` does not import mujoco.
+    if name == "MujocoPlant":
+        from armftc.plants.mujoco import MujocoPlant
+        return MujocoPlant
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 #: Names accepted by :func:`make_plant`.
 PLANTS = ("simplified", "mujoco-4dof", "mujoco")

@@ -1,0 +1,144 @@
+"""The MJCF models: they compile, step without warnings, carry the AUVParams defaults, share
+one vehicle body, and bad files fail with a ValueError naming the file."""
+
+from __future__ import annotations
+
+import shutil
+
+import mujoco
+import numpy as np
+import pytest
+
+from armftc.assets import MODELS_DIR, model_path
+from armftc.params import AUVParams
+from armftc.plants.mujoco import MujocoPlant
+
+MODELS = {"auv.xml": 6, "auv_4dof.xml": 4}
+
+
+def _load(name: str) -> mujoco.MjModel:
+    return mujoco.MjModel.from_xml_path(str(model_path(name)))
+
+
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_model_steps_10s_random_thrust_without_warnings(name):
+    plant = MujocoPlant(dof=MODELS[name], model_path=name)
+    plant.reset(eta=(0.0, 1.0, 0.0, 0.0))
+    rng = np.random.default_rng(1234)
+    tau_max = plant.params.tau_max_array
+    for _ in range(100):                       # 100 random commands held for 0.1 s each
+        tau = rng.uniform(-tau_max, tau_max)
+        for _ in range(100):
+            plant.step(tau)
+    assert plant.t == pytest.approx(10.0)
+    assert not plant.data.warning.number.any()
+    assert np.all(np.isfinite(plant.state_vector()))
+    # the plant really moved (the thrust acts), and stayed within a physical speed
+    assert np.linalg.norm(plant.position) > 0.5
+    assert np.abs(plant.nu).max() < 20.0
+
+
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_mjcf_inertia_equals_auvparams_defaults(name):
+    m = _load(name)
+    p = AUVParams()
+    body = m.body("auv")
+    assert body.mass[0] == pytest.approx(p.mass)
+    np.testing.assert_allclose(body.inertia, p.inertia)
+    np.testing.assert_allclose(body.ipos, p.cg)
+    np.testing.assert_allclose(body.iquat, [1, 0, 0, 0])
+    # no other body carries mass, and the visual geoms add none
+    assert m.body_mass.sum() == pytest.approx(p.mass)
+
+
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_mjcf_options_and_names(name):
+    m = _load(name)
+    assert m.opt.timestep == pytest.approx(1e-3)
+    assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER
+    np.testing.assert_allclose(m.opt.gravity, [0, 0, -9.81])
+    assert m.opt.density == 0 and m.opt.viscosity == 0        # armftc owns the fluid
+    assert m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
+    assert np.all(m.geom_contype == 0) and np.all(m.geom_conaffinity == 0)
+    cam = m.camera("chase")
+    assert int(cam.mode[0]) in (int(mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM),
+                                int(mujoco.mjtCamLight.mjCAMLIGHT_TRACK))
+    assert cam.bodyid[0] == m.body("auv").id
+    assert cam.pos[0] < 0 and cam.pos[2] > 0                 # behind and above
+    key = m.key("neutral")
+    assert key.qpos.shape == (m.nq,)
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, key.id)
+    mujoco.mj_forward(m, d)
+    np.testing.assert_allclose(d.xpos[m.body("auv").id], 0.0, atol=1e-12)
+    np.testing.assert_allclose(d.xquat[m.body("auv").id], [1, 0, 0, 0], atol=1e-12)
+    site = m.site("thrust_origin")
+    np.testing.assert_allclose(site.pos, 0.0)
+    assert site.bodyid[0] == m.body("auv").id
+    assert sum(m.site(i).name.startswith("thruster_") for i in range(m.nsite)) >= 3
+
+
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_visual_hull_is_an_auv_and_clears_the_helix(name):
+    m = _load(name)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    auv = m.body("auv").id
+    hull = [g for g in range(m.ngeom) if m.geom_bodyid[g] == auv]
+    assert len(hull) >= 8                                         # hull, nose, cone, fins, ...
+    assert all(m.geom_group[g] == 2 for g in hull)
+    # about 1.6 m long along body x: the extent of the geoms' bounding boxes
+    lo = min(d.geom_xpos[g][0] - m.geom_rbound[g] for g in hull
+             if m.geom_type[g] != mujoco.mjtGeom.mjGEOM_MESH)
+    hi = max(d.geom_xpos[g][0] + m.geom_rbound[g] for g in hull
+             if m.geom_type[g] != mujoco.mjtGeom.mjGEOM_MESH)
+    assert 1.4 < hi - lo < 2.0
+    seabed = m.geom("seabed")
+    assert seabed.type[0] == mujoco.mjtGeom.mjGEOM_PLANE
+    assert -4.0 < seabed.pos[2] < -2.5                     # helix spans z in [0, 6]
+
+
+def test_both_models_share_the_body_through_include():
+    for name in MODELS:
+        text = (MODELS_DIR / name).read_text()
+        assert '<include file="auv_body.xml"/>' in text
+        assert "<inertial" not in text and "<geom" not in text
+    m6, m4 = _load("auv.xml"), _load("auv_4dof.xml")
+    assert m6.ngeom == m4.ngeom and m6.nsite == m4.nsite
+    # 4-DOF: world slides x, y, z and a yaw hinge through the body origin
+    jt = mujoco.mjtJoint
+    assert list(m4.jnt_type) == [jt.mjJNT_SLIDE] * 3 + [jt.mjJNT_HINGE]
+    np.testing.assert_allclose(m4.jnt_axis, [[1, 0, 0], [0, 1, 0], [0, 0, 1], [0, 0, 1]])
+    np.testing.assert_allclose(m4.jnt_pos[3], 0.0)
+    assert list(m6.jnt_type) == [jt.mjJNT_FREE]
+
+
+def test_missing_model_raises_value_error_naming_the_file(tmp_path):
+    missing = tmp_path / "nope.xml"
+    with pytest.raises(ValueError, match="nope.xml"):
+        MujocoPlant(model_path=missing)
+
+
+def test_malformed_model_raises_value_error_naming_the_file(tmp_path):
+    bad = tmp_path / "broken.xml"
+    bad.write_text("<mujoco><worldbody><body name='auv'></worldbody></mujoco>")
+    with pytest.raises(ValueError, match="broken.xml") as info:
+        MujocoPlant(model_path=bad)
+    assert "\n" not in str(info.value)
+
+
+def test_model_without_the_vehicle_body_raises(tmp_path):
+    other = tmp_path / "other.xml"
+    other.write_text("<mujoco><worldbody><body name='x'><freejoint/>"
+                     "<geom size='0.1'/></body></worldbody></mujoco>")
+    with pytest.raises(ValueError, match="auv"):
+        MujocoPlant(model_path=other)
+
+
+def test_model_copy_outside_the_package_loads(tmp_path):
+    """model_path accepts any path; includes resolve relative to the model file."""
+    for f in MODELS_DIR.glob("*.xml"):
+        shutil.copy(f, tmp_path / f.name)
+    plant = MujocoPlant(dof=4, model_path=tmp_path / "auv_4dof.xml")
+    plant.step(np.array([10.0, 0.0, 0.0, 0.0]))
+    assert plant.nu[0] > 0
