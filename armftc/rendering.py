@@ -159,6 +159,16 @@ def gl_backend() -> str | None:
     return _configured
 
 
+def _gl_renderer_name() -> str | None:
+    """GL_RENDERER of the current context (mujoco.Renderer leaves its context current)."""
+    try:
+        from OpenGL import GL
+        name = GL.glGetString(GL.GL_RENDERER)
+    except Exception:  # noqa: BLE001 - only informative
+        return None
+    return name.decode(errors="replace") if isinstance(name, bytes) else None
+
+
 # ----------------------------------------------------------------------------- frame times
 _EPS = 1e-9
 
@@ -190,8 +200,9 @@ class FrameRenderer:
       required: True makes a missing GL backend an error (RenderingUnavailableError);
         False (default) logs one warning line and the run carries on without frames.
       chunk_frames: frames per ``send_columns`` batch.
-      shadows: False turns shadow mapping off (about half the cost of a frame on a CPU
-        renderer: Mesa llvmpipe at 640x480 measured roughly 95 ms with, 42 ms without).
+      shadows: shadow mapping on or off; None (default): on, except on a software
+        rasterizer (Mesa llvmpipe/softpipe/swrast), where shadows cost more than half of
+        each frame (640x480 with models/auv.xml: about 95-160 ms with, 42-53 ms without).
 
     Raises ValueError for bad arguments (before any file is touched).
     """
@@ -200,7 +211,7 @@ class FrameRenderer:
                  height: int = 480, camera: str = "chase", model: str | Path = "auv.xml",
                  body: str = "auv", video_path: str | Path | None = None,
                  jpeg_quality: int = 80, required: bool = False, chunk_frames: int = 30,
-                 log_frames: bool = True, entity: str | None = None, shadows: bool = True):
+                 log_frames: bool = True, entity: str | None = None, shadows: bool | None = None):
         if isinstance(rate, bool) or not isinstance(rate, (int, float)) or \
                 not math.isfinite(rate) or rate <= 0:
             raise ValueError(f"rate: expected frames per simulated second > 0, got {rate!r}")
@@ -241,7 +252,9 @@ class FrameRenderer:
         self.required = bool(required)
         self.chunk_frames = int(chunk_frames)
         self.log_frames = bool(log_frames) and recording is not None
-        self.shadows = bool(shadows)
+        self._shadows_arg = None if shadows is None else bool(shadows)
+        self.shadows = self._shadows_arg
+        self.gl_renderer: str | None = None  # GL_RENDERER of the context, once created
         from armftc.recording import CAMERA
         self.entity = CAMERA if entity is None else entity
         self.frames_rendered = 0
@@ -286,9 +299,16 @@ class FrameRenderer:
             return
         try:
             self._renderer = self._mj.Renderer(self.model, self.height, self.width)
-            self._renderer.scene.flags[self._mj.mjtRndFlag.mjRND_SHADOW] = self.shadows
         except Exception as exc:  # noqa: BLE001 - any GL failure: no frames
-            self._unavailable(f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}")
+            first = str(exc).splitlines()[0] if str(exc) else ""
+            self._unavailable(f"{type(exc).__name__}: {first}")
+            return
+        self.gl_renderer = _gl_renderer_name()
+        if self._shadows_arg is None:
+            soft = any(k in (self.gl_renderer or "").lower()
+                       for k in ("llvmpipe", "softpipe", "swrast"))
+            self.shadows = not soft
+        self._renderer.scene.flags[self._mj.mjtRndFlag.mjRND_SHADOW] = self.shadows
 
     def _unavailable(self, reason: str) -> None:
         self.unavailable_reason = reason

@@ -65,6 +65,15 @@ class Bomb:
         pass
 
 
+@pytest.fixture(autouse=True)
+def strict_rerun():
+    """Strict mode (as ``rr.script_setup`` sets it): a malformed log call raises."""
+    before = rr.strict_mode()
+    rr.set_strict_mode(True)
+    yield
+    rr.set_strict_mode(before)
+
+
 def _text(entity):
     col = entity["chunks"][0].to_record_batch().column("TextDocument:text")
     v = col.to_pylist()[0]
@@ -222,3 +231,17 @@ def test_rerun_cli_verifies_file(tmp_path):
     p = subprocess.run(["rerun", "rrd", "verify", str(path)], capture_output=True, text=True,
                        timeout=60)
     assert p.returncode == 0, p.stderr
+
+
+def test_progress_line(tmp_path):
+    import io
+
+    from armftc.progress import Progress
+    out = io.StringIO()
+    with pytest.raises(RuntimeError):
+        armftc.simulate(armftc.SimplifiedPlant(dt=DT), PD(), armftc.Helix(), 0.2,
+                        observers=[Progress(out, interval=1e-9, force=True),
+                                   Bomb(99, RuntimeError("stop"))])
+    last = out.getvalue().rstrip("\n").split("\r")[-1]
+    assert last.startswith("simplified/pd: t = 0.1 / 0.2 s") and "stopped: RuntimeError" in last
+    assert Progress(io.StringIO()).enabled is False  # not a terminal: silent

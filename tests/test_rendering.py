@@ -27,6 +27,15 @@ W, H = 160, 120
 ROOT = Path(__file__).resolve().parent.parent
 
 
+@pytest.fixture(autouse=True)
+def strict_rerun():
+    import rerun as rr
+    before = rr.strict_mode()
+    rr.set_strict_mode(True)
+    yield
+    rr.set_strict_mode(before)
+
+
 class PD:
     name = "pd"
 
@@ -138,18 +147,13 @@ def test_interrupted_run_frames_stop_at_failure(tmp_path):
 
 @needs_gl
 def test_video_file(tmp_path):
-    imageio = pytest.importorskip("imageio.v2")
-    pytest.importorskip("imageio_ffmpeg")
+    pytest.importorskip("imageio")
+    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
     video = tmp_path / "run.mp4"
     fr = FrameRenderer(None, rate=20, width=W, height=H, video_path=video)
     _simulate(0.5, [fr])
-    reader = imageio.get_reader(str(video))
-    try:
-        n = sum(1 for _ in reader)
-        fps = reader.get_meta_data()["fps"]
-    finally:
-        reader.close()
-    assert n == 10 and fps == pytest.approx(20)
+    n, secs = imageio_ffmpeg.count_frames_and_secs(str(video))
+    assert n == 10 and secs == pytest.approx(0.5, abs=0.06)
 
 
 def test_bad_arguments_raise_value_error(tmp_path):
