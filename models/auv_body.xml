@@ -14,7 +14,7 @@
   <inertial pos="0 0 -0.061" mass="10" diaginertia="10 30 30"/>
 
   <!-- Hull: a 1.6 m torpedo along body x (nose tip x = +0.78, tail tip x = -0.82). -->
-  <geom name="hull" class="visual" type="cylinder" size="0.12 0.275" pos="0 0 0"
+  <geom name="hull" class="visual" type="cylinder" size="0.12 0.55" pos="0 0 0"
         zaxis="1 0 0"/>
   <geom name="nose" class="visual" type="ellipsoid" size="0.23 0.12 0.12" pos="0.55 0 0"/>
   <geom name="tail_cone" class="visual" type="mesh" mesh="tail_cone"/>
@@ -50,6 +50,6 @@
 
   <!-- Chase camera: behind and above, following the centre of mass with a world-fixed
        orientation (trackcom), so the vehicle's continuous spin does not spin the view. -->
-  <camera name="chase" mode="trackcom" pos="-4 0 1.5" xyaxes="0 -1 0 0.351 0 0.936"
+  <camera name="chase" mode="trackcom" pos="-3.2 0 1.2" xyaxes="0 -1 0 0.351 0 0.936"
           fovy="50"/>
 </mujoco>

@@ -142,3 +142,19 @@ def test_model_copy_outside_the_package_loads(tmp_path):
     plant = MujocoPlant(dof=4, model_path=tmp_path / "auv_4dof.xml")
     plant.step(np.array([10.0, 0.0, 0.0, 0.0]))
     assert plant.nu[0] > 0
+
+
+@pytest.mark.parametrize("dof", [6, 4])
+def test_plant_data_is_renderable_chase_camera_follows(dof):
+    """After every step the plant's mjData has its cameras and lights updated, and the chase
+    camera keeps a fixed world offset from the vehicle (trackcom)."""
+    plant = MujocoPlant(dof=dof)
+    m, d = plant.model, plant.data
+    cam, body = m.camera("chase").id, m.body("auv").id
+    offset0 = d.cam_xpos[cam] - d.subtree_com[body]
+    assert offset0[0] < -2.0 and offset0[2] > 0.5           # behind and above
+    for _ in range(2000):
+        plant.step(np.array([100.0, 30.0, 20.0, 40.0]))
+    assert np.linalg.norm(plant.position) > 1.0
+    np.testing.assert_allclose(d.cam_xpos[cam] - d.subtree_com[body], offset0, atol=1e-9)
+    np.testing.assert_allclose(d.xpos[body], plant.position)

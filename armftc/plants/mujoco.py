@@ -168,10 +168,12 @@ class MujocoPlant(Plant):
         self._coupling.qacc[:] = 0.0
 
     def _update_jacobian(self) -> None:
-        """Position stage and T = [R^T jacp; R^T jacr] at the body origin."""
-        m, d, b = self.model, self.data, self._body
+        """Kinematics of the current qpos (bodies, cameras and lights, so that a renderer
+        can draw ``data`` as it is) and T = [R^T jacp; R^T jacr] at the body origin."""
+        m, d = self.model, self.data
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
+        mujoco.mj_camlight(m, d)
         self._jacobian()
 
     def _jacobian(self) -> None:
