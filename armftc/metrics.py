@@ -35,7 +35,9 @@ def compute_metrics(result, *, wall_time: float, reach_threshold: float = 0.05) 
     rms_error, rms_error_tail (second half of the run), max_abs_error: per axis
     [x, y, z, psi] in m and rad. saturation_fraction: share of control periods in which each
     axis was clipped. control_effort: time integral of tau_applied^2 per axis, N^2 s.
-    realtime_factor: simulated seconds per wall-clock second.
+    wall_time_s: wall-clock seconds of the closed loop itself (plant, controller, runner),
+    without the observers (logging, rendering), which ``result.timings`` lists apart.
+    realtime_factor: simulated seconds per second of wall_time_s.
     """
     n = result.n
     t, e = result.t[:n], result.e[:n]

@@ -66,6 +66,8 @@ class SimulationResult:
     n: int = 0
     metrics: dict = dataclasses.field(default_factory=dict)
     error: str | None = None
+    #: Wall-clock seconds: "total", and one entry per observer class (time spent inside it).
+    timings: dict = dataclasses.field(default_factory=dict)
 
     @classmethod
     def allocate(cls, plant: Plant, controller, n_rows: int, *, control_dt: float,
@@ -148,10 +150,15 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
                                        duration=duration)
     t0_plant = plant.t
     error: BaseException | None = None
-    wall0 = time.perf_counter()
-    for obs in observers:
-        obs.on_start(plant, controller, result)
+    observers = list(observers)
+    obs_time = [0.0] * len(observers)
+    clock = time.perf_counter
+    wall0 = clock()
     try:
+        for i, obs in enumerate(observers):
+            c0 = clock()
+            obs.on_start(plant, controller, result)
+            obs_time[i] += clock() - c0
         for k in range(n_rows):
             t = t0_plant + k * control_dt
             eta, eta_dot = plant.eta, plant.eta_dot
@@ -182,23 +189,38 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
             result.tau_applied[k] = plant.tau_applied
             result.tau_disturbance[k] = plant.tau_disturbance
             result.n = k + 1
-            for obs in observers:
+            for i, obs in enumerate(observers):
+                c0 = clock()
                 obs.on_step(k, plant, result)
+                obs_time[i] += clock() - c0
     except BaseException as exc:  # noqa: BLE001 - re-raised below, after flushing
         error = exc
         result.error = f"{type(exc).__name__}: {exc}"
         if not isinstance(exc, SimulationDivergedError) and isinstance(exc, FloatingPointError):
             error = SimulationDivergedError(plant.t, plant.state_vector(), str(exc))
     finally:
-        wall = time.perf_counter() - wall0
         from armftc.metrics import compute_metrics  # local: metrics imports the result type
-        result.metrics = compute_metrics(result, wall_time=wall, reach_threshold=reach_threshold)
-        for obs in observers:
+        for i, obs in enumerate(observers):
+            c0 = clock()
             try:
+                if i == 0:  # metrics first, so that observers can record them
+                    result.metrics = compute_metrics(
+                        result, wall_time=clock() - wall0 - sum(obs_time),
+                        reach_threshold=reach_threshold)
                 obs.on_end(result, error)
-            except Exception:  # an observer failing must not hide the run's own error
+            except Exception as exc:  # an observer failing must not hide the run's own error
                 if error is None:
-                    raise
+                    error = exc
+            obs_time[i] += clock() - c0
+        wall = clock() - wall0
+        result.timings = {"total": wall}
+        for obs, dt_obs in zip(observers, obs_time):
+            key = type(obs).__name__
+            result.timings[key] = result.timings.get(key, 0.0) + dt_obs
+        result.timings["simulation"] = wall - sum(obs_time)
+        result.metrics = compute_metrics(result, wall_time=result.timings["simulation"],
+                                         reach_threshold=reach_threshold)
+        result.metrics["wall_time_total_s"] = wall
     if error is not None:
         raise error
     return result

@@ -1,0 +1,155 @@
+#!/usr/bin/env python3
+"""The paper's helix (Wu 2022, section 4): track it with a controller on a plant, record it.
+
+    python scenarios/helix.py                                   # ARM-FTC on the 6-DOF plant
+    python scenarios/helix.py --plant simplified --controller known --no-render
+    python scenarios/helix.py --controller my_module:MyController --metrics out.json
+
+Writes a Rerun recording (default helix.rrd; replay with ``rerun helix.rrd``), prints a
+metrics table, and optionally a JSON file of the metrics (``--metrics``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from armftc.cli import nonnegative_float, positive_float, positive_int, run_main
+
+PLANTS = ("simplified", "mujoco-4dof", "mujoco")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    import rerun as rr
+
+    parser = argparse.ArgumentParser(
+        description="Track the paper's helix with ARM-FTC (or another controller) and record "
+                    "the run to Rerun.")
+    parser.add_argument("--plant", default="mujoco", choices=PLANTS,
+                        help="plant to control (default: the 6-DOF MuJoCo body)")
+    parser.add_argument("--controller", default="armftc",
+                        help="armftc | known | rise | module:Class | file.py:Class "
+                             "(default: armftc)")
+    parser.add_argument("--duration", type=positive_float, default=60.0,
+                        help="simulated seconds (default 60)")
+    parser.add_argument("--dt", type=positive_float, default=1e-3,
+                        help="plant step in s (default 0.001)")
+    parser.add_argument("--control-dt", type=positive_float, default=None,
+                        help="control period in s, a multiple of --dt (default: --dt)")
+    parser.add_argument("--disturbance", default="paper", choices=("paper", "none"),
+                        help="external disturbance (default: the paper's)")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the initial-pose perturbation (see --initial-noise)")
+    parser.add_argument("--initial-noise", type=nonnegative_float, default=0.0,
+                        help="std. dev. of a seeded Gaussian perturbation of the initial pose "
+                             "[m, m, m, rad] (default 0: the paper's [0, 1, 0, 0])")
+    parser.add_argument("--metrics", type=Path, default=None, help="write metrics JSON here")
+    parser.add_argument("--no-render", action="store_true", help="do not render camera frames")
+    parser.add_argument("--render", action="store_true",
+                        help="require rendering: fail if no GL backend works")
+    parser.add_argument("--fps", type=positive_float, default=30.0,
+                        help="rendered frames per simulated second (default 30)")
+    parser.add_argument("--width", type=positive_int, default=640)
+    parser.add_argument("--height", type=positive_int, default=480)
+    parser.add_argument("--video", type=Path, default=None, help="also write an MP4 here")
+    parser.add_argument("--decimation", type=positive_int, default=10,
+                        help="log every N-th control step to Rerun (default 10)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    rr.script_add_args(parser)
+    parser.set_defaults(save="helix.rrd")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.no_render and (args.render or args.video):
+        raise ValueError("--no-render contradicts --render/--video")
+    if args.video is not None and args.video.suffix.lower() != ".mp4":
+        raise ValueError(f"--video: expected a .mp4 path, got {str(args.video)!r}")
+    if args.metrics is not None and not args.metrics.parent.exists():
+        raise ValueError(f"--metrics: directory {str(args.metrics.parent)!r} does not exist")
+    if args.save is not None and not Path(args.save).resolve().parent.exists():
+        raise ValueError(f"--save: directory {str(Path(args.save).parent)!r} does not exist")
+
+    from armftc.rendering import configure_gl
+    configure_gl()  # before anything imports mujoco: MUJOCO_GL=egl unless the user chose
+
+    import numpy as np
+
+    import armftc
+    from armftc.controllers import make_controller
+    from armftc.metrics import format_table
+
+    params = armftc.AUVParams()
+    plant = armftc.make_plant(args.plant, params, dt=args.dt)
+    controller = make_controller(args.controller, params)
+    reference = armftc.Helix()
+    disturbance = armftc.make_disturbance(args.disturbance)
+    eta0 = np.array([0.0, 1.0, 0.0, 0.0])  # the paper's initial pose
+    if args.initial_noise > 0:
+        eta0 = eta0 + np.random.default_rng(args.seed).normal(0.0, args.initial_noise, 4)
+    control_dt = args.dt if args.control_dt is None else args.control_dt
+    armftc.runner.control_steps(control_dt, args.dt)  # validate before opening a recording
+
+    import rerun as rr
+
+    from armftc.progress import Progress
+    from armftc.recording import RerunLogger, make_blueprint
+    from armftc.rendering import FrameRenderer
+
+    has_phi = getattr(controller, "phi_hat", None) is not None
+    logger = RerunLogger(None, decimation=args.decimation, reference=reference)
+    renderer = None
+    if not args.no_render:
+        renderer = FrameRenderer(None, rate=args.fps, width=args.width, height=args.height,
+                                 video_path=args.video, required=args.render or bool(args.video))
+    # Everything is validated: only now open the recording (bad input never touches a file).
+    rec = rr.script_setup(args, "armftc_helix", default_blueprint=make_blueprint(
+        has_phi=has_phi, has_video=renderer is not None,
+        has_s=getattr(controller, "s", None) is not None))
+    logger.recording = rec
+    observers = [logger]
+    if renderer is not None:
+        renderer.recording, renderer.log_frames = rec, True
+        observers.append(renderer)
+    if not args.quiet:
+        observers.append(Progress())
+    print(f"helix: {args.controller} on the {args.plant} plant, {args.duration:g} s, "
+          f"dt = {args.dt:g} s, disturbance {args.disturbance}", flush=True)
+    try:
+        result = armftc.simulate(plant, controller, reference, args.duration,
+                                 disturbance=disturbance, control_dt=control_dt, eta0=eta0,
+                                 observers=observers)
+    except armftc.SimulationDivergedError as exc:
+        print(f"helix.py: {exc}", file=sys.stderr)
+        _print_replay(args)
+        return 1
+    finally:
+        if renderer is not None:
+            renderer.close()
+        rr.script_teardown(args)
+
+    timing = ", ".join(f"{k} {v:.1f} s" for k, v in result.timings.items())
+    print(f"\nwall time: {timing}")
+    if renderer is not None:
+        print(f"frames rendered: {renderer.frames_rendered}"
+              + ("" if renderer.available else " (no GL backend: ran without frames)"))
+    print()
+    print(format_table([result.metrics]))
+    if args.metrics is not None:
+        args.metrics.write_text(json.dumps(result.metrics, indent=2) + "\n")
+        print(f"metrics written to {args.metrics}")
+    _print_replay(args)
+    return 0
+
+
+def _print_replay(args) -> None:
+    if args.save and not (args.serve or args.connect or args.stdout):
+        print(f"\nrecording: {args.save}\n  replay:   rerun {args.save}\n"
+              f"  no display? rerun --web-viewer {args.save}   (then open the printed URL)")
+
+
+if __name__ == "__main__":
+    sys.exit(run_main(main))
