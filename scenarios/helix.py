@@ -29,6 +29,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "the run to Rerun.")
     parser.add_argument("--plant", default="mujoco", choices=PLANTS,
                         help="plant to control (default: the 6-DOF MuJoCo body)")
+    parser.add_argument("--model", type=Path, default=None,
+                        help="MJCF file for the MuJoCo plants (default: the package's "
+                             "models/auv.xml or models/auv_4dof.xml)")
     parser.add_argument("--controller", default="armftc",
                         help="armftc | known | rise | module:Class | file.py:Class "
                              "(default: armftc)")
@@ -64,10 +67,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    if args.no_render and (args.render or args.video):
-        raise ValueError("--no-render contradicts --render/--video")
     if args.video is not None and args.video.suffix.lower() != ".mp4":
         raise ValueError(f"--video: expected a .mp4 path, got {str(args.video)!r}")
+    if args.no_render and (args.render or args.video):
+        raise ValueError("--no-render contradicts --render/--video")
     if args.metrics is not None and not args.metrics.parent.exists():
         raise ValueError(f"--metrics: directory {str(args.metrics.parent)!r} does not exist")
     if args.save is not None and not Path(args.save).resolve().parent.exists():
@@ -83,7 +86,10 @@ def main(argv: list[str] | None = None) -> int:
     from armftc.metrics import format_table
 
     params = armftc.AUVParams()
-    plant = armftc.make_plant(args.plant, params, dt=args.dt)
+    if args.model is not None and args.plant == "simplified":
+        raise ValueError("--model applies to the MuJoCo plants, not --plant simplified")
+    extra = {} if args.model is None else {"model_path": args.model}
+    plant = armftc.make_plant(args.plant, params, dt=args.dt, **extra)
     controller = make_controller(args.controller, params)
     reference = armftc.Helix()
     disturbance = armftc.make_disturbance(args.disturbance)

@@ -1,0 +1,77 @@
+"""The scripts as a user runs them: good runs write what they promise, bad input exits 2."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+HELIX = ROOT / "scenarios" / "helix.py"
+KEYS = {"plant", "controller", "duration_s", "dt_s", "rms_error", "rms_error_tail",
+        "max_abs_error", "reaching_time_s", "saturation_fraction", "wall_time_s",
+        "realtime_factor"}
+
+
+def _helix(tmp_path, *args):
+    return subprocess.run([sys.executable, str(HELIX), *args], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_short_run_writes_metrics_and_recording(tmp_path):
+    r = _helix(tmp_path, "--plant", "simplified", "--controller", "known", "--duration", "0.5",
+               "--no-render", "--quiet", "--metrics", "m.json", "--save", "run.rrd")
+    assert r.returncode == 0, r.stderr
+    m = json.loads((tmp_path / "m.json").read_text())
+    assert KEYS <= m.keys()
+    assert m["plant"] == "simplified" and m["controller"] == "known"
+    assert m["duration_s"] == pytest.approx(0.5) and len(m["rms_error"]) == 4
+    assert (tmp_path / "run.rrd").stat().st_size > 0
+    assert "rerun run.rrd" in r.stdout
+
+
+def test_user_controller_from_the_command_line(tmp_path):
+    (tmp_path / "mine.py").write_text(
+        "import numpy as np\n"
+        "class Hold:\n"
+        "    name = 'hold'\n"
+        "    def reset(self): pass\n"
+        "    def __call__(self, t, state, ref):\n"
+        "        return 300 * (ref.eta - state.eta) + 100 * (ref.eta_dot - state.eta_dot)\n")
+    r = _helix(tmp_path, "--plant", "simplified", "--controller", "mine:Hold", "--duration",
+               "0.2", "--no-render", "--quiet", "--metrics", "m.json", "--save", "x.rrd")
+    assert r.returncode == 0, r.stderr
+    assert json.loads((tmp_path / "m.json").read_text())["controller"] == "hold"
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--duration", "-1"], "--duration"),
+    (["--dt", "0"], "--dt"),
+    (["--controller", "nope"], "unknown controller 'nope'"),
+    (["--controller", "no_such_mod:X"], "cannot import"),
+    (["--plant", "submarine"], "--plant"),
+    (["--control-dt", "0.0015"], "integer multiple"),
+    (["--disturbance", "storm"], "--disturbance"),
+    (["--save", "missing_dir/x.rrd"], "does not exist"),
+    (["--model", "missing.xml", "--plant", "mujoco"], "model file not found"),
+    (["--video", "out.avi"], ".mp4"),
+])
+def test_bad_input_exits_2_with_one_line_and_leaves_recording_alone(tmp_path, args, needle):
+    sentinel = tmp_path / "helix.rrd"
+    sentinel.write_bytes(b"previous recording")
+    r = _helix(tmp_path, "--no-render", "--quiet", "--duration", "0.1", *args)
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    lines = [ln for ln in r.stderr.strip().splitlines() if ln.strip()]
+    assert needle in lines[-1]
+    assert "Traceback" not in r.stderr
+    assert sentinel.read_bytes() == b"previous recording"
+
+
+def test_malformed_model_exits_2(tmp_path):
+    bad = tmp_path / "bad.xml"
+    bad.write_text("<mujoco><worldbody><body name='auv'>")
+    r = _helix(tmp_path, "--plant", "mujoco", "--model", str(bad), "--no-render", "--quiet",
+               "--duration", "0.1")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "bad.xml" in r.stderr
