@@ -255,7 +255,8 @@ def test_yaw_is_continuous_across_many_turns(dof):
     assert plant.eta_dot[3] == pytest.approx(plant.nu6[5], rel=1e-6)    # level: psi_dot = r
 
 
-def test_mujoco_warning_raises_simulation_diverged():
+def test_mujoco_warning_raises_simulation_diverged(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)                     # MuJoCo logs warnings to ./MUJOCO_LOG.TXT
     plant = MujocoPlant()
     plant.reset(nu=[1e11, 0, 0, 0])                 # beyond MuJoCo's velocity limit
     with pytest.raises(SimulationDivergedError, match="BADQVEL"):
