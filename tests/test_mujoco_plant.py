@@ -302,13 +302,15 @@ def _open_loop_gap(dt):
 
 def test_mujoco_4dof_reproduces_simplified_plant_open_loop():
     """Same continuous model, different integrators: MuJoCo's semi-implicit Euler (first
-    order) vs RK4, so the gap is O(dt): about 1.3 mm and 0.4 mm/s over 10 s of +-150 N
-    random thrust (travel ~8 m) at 1 ms. Tolerance 3 mm / 1 mm/s, and halving dt must halve
-    the gap (ratio 0.5 +- 0.1), which only a consistent O(dt) discretisation error does."""
+    order) vs RK4, so the gap is O(dt): measured 2.5 mm and 0.8 mm/s over 10 s of +-150 N
+    random thrust with a smooth state-dependent disturbance (travel ~6 m) at 1 ms, 1.25 mm
+    and 0.4 mm/s at 0.5 ms. Tolerance 5 mm / 2 mm/s (under 0.1 % of the travel), and halving
+    dt must halve the gap (ratio 0.5 +- 0.1), which only a consistent O(dt) discretisation
+    error does: a modelling difference would not shrink."""
     e1, n1, travel = _open_loop_gap(1e-3)
     e2, n2, _ = _open_loop_gap(5e-4)
     assert travel > 3.0
-    assert e1 < 3e-3 and n1 < 1e-3
+    assert e1 < 5e-3 and n1 < 2e-3
     assert 0.4 < e2 / e1 < 0.6 and 0.4 < n2 / n1 < 0.6
 
 
