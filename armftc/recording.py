@@ -463,8 +463,12 @@ class RerunLogger:
         try:
             self.send_pending(result, final=True)
             n = result.n
-            if n and self.reference is None:
-                self._log_desired(result.eta_d[:n, :3])
+            if n and self.reference is None:  # thinned to 50 points per simulated second
+                stride = max(1, int(round(0.02 / result.control_dt)))
+                pts = result.eta_d[:n:stride, :3]
+                if (n - 1) % stride:
+                    pts = np.vstack([pts, result.eta_d[n - 1, :3]])
+                self._log_desired(pts)
             msg = result.error or (None if error is None else f"{type(error).__name__}: {error}")
             self._log(METRICS, rr.TextDocument(metrics_markdown(result.metrics, msg),
                                                media_type=rr.MediaType.MARKDOWN), static=True)

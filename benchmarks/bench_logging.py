@@ -2,9 +2,10 @@
 
     python benchmarks/bench_logging.py [--duration 10] [--controller armftc] [--width 640 ...]
 
-Prints one table: wall time without observers, with the Rerun logger (per decimation), and
-with the chase-camera renderer at 30 frames per simulated second (with and without shadows),
-as ms per 1000 logged rows, ms per frame and the .rrd size. Timing lives here, never in tests.
+Prints one table: wall time without observers, with the Rerun logger (decimation 1 and 10),
+and with the chase-camera renderer at 30 frames per simulated second (with and without
+shadows); the time spent inside the observer's calls, per 1000 control rows or per frame
+(render + JPEG + send); and the .rrd size. Timing lives here, never in tests.
 """
 
 from __future__ import annotations
@@ -23,6 +24,29 @@ import armftc  # noqa: E402
 from armftc.controllers import make_controller  # noqa: E402
 from armftc.recording import RerunLogger, make_blueprint, open_recording  # noqa: E402
 from armftc.rendering import FrameRenderer  # noqa: E402
+
+
+class _Timed:
+    """Wraps an observer and adds up the wall time spent in its three calls (robust
+    against other load on the machine, unlike a difference of two whole-run times)."""
+
+    def __init__(self, obs):
+        self.obs, self.seconds = obs, 0.0
+
+    def on_start(self, *a):
+        t = time.perf_counter()
+        self.obs.on_start(*a)
+        self.seconds += time.perf_counter() - t
+
+    def on_step(self, *a):
+        t = time.perf_counter()
+        self.obs.on_step(*a)
+        self.seconds += time.perf_counter() - t
+
+    def on_end(self, *a):
+        t = time.perf_counter()
+        self.obs.on_end(*a)
+        self.seconds += time.perf_counter() - t
 
 
 def _run(args, observers=()):
@@ -50,18 +74,19 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         base = min(_run(args)[0] for _ in range(args.repeat))
         n_rows = int(round(args.duration / 1e-3))
-        rows.append(("no observers", base, None, None, None))
+        rows.append(("no observers", base, None, None, None, None))
         for dec in (1, 10):
             best, size = float("inf"), 0
             for i in range(args.repeat):
                 path = Path(tmp) / f"log{dec}_{i}.rrd"
                 rec = open_recording(path, blueprint=make_blueprint(has_phi=True))
-                wall, _ = _run(args, [RerunLogger(rec, decimation=dec)])
+                timed = _Timed(RerunLogger(rec, decimation=dec))
+                wall, _ = _run(args, [timed])
                 rec.disconnect()
-                best, size = min(best, wall), path.stat().st_size
-            logged = -(-n_rows // dec)
-            rows.append((f"rerun logger, decimation {dec}", best,
-                         1000 * (best - base) / logged * 1000, None, size))
+                if timed.seconds < best:
+                    best, best_wall, size = timed.seconds, wall, path.stat().st_size
+            rows.append((f"rerun logger, decimation {dec}", best_wall, best,
+                         1000 * best / n_rows * 1000, None, size))
         if not args.no_render:
             if BACKEND is None:
                 print("rendering skipped: no OpenGL backend works", file=sys.stderr)
@@ -72,23 +97,25 @@ def main(argv=None) -> int:
                 rec = open_recording(path, blueprint=make_blueprint(has_video=True))
                 fr = FrameRenderer(rec, rate=args.rate, width=args.width, height=args.height,
                                    shadows=shadows)
-                wall, _ = _run(args, [RerunLogger(rec), fr])
+                timed = _Timed(fr)
+                wall, _ = _run(args, [RerunLogger(rec), timed])
                 gl_name = fr.gl_renderer
                 rec.disconnect()
-                log_wall = rows[1][1]
                 rows.append((f"logger + {args.rate:g} fps {args.width}x{args.height}, "
-                             f"{'shadows' if shadows else 'no shadows'}", wall, None,
-                             1000 * (wall - log_wall) / max(fr.frames_rendered, 1),
+                             f"{'shadows' if shadows else 'no shadows'}", wall, timed.seconds, None,
+                             1000 * timed.seconds / max(fr.frames_rendered, 1),
                              path.stat().st_size))
 
     print(f"{args.duration:g} s simulated, dt = 1 ms ({n_rows} rows), controller "
           f"{args.controller}, GL backend {BACKEND} ({gl_name})")
-    head = f"{'case':<44} {'wall [s]':>9} {'overhead ms/1000 rows':>22} {'ms/frame':>9} {'rrd [MB]':>9}"
+    head = (f"{'case':<44} {'wall [s]':>9} {'in observer [s]':>16} "
+            f"{'ms per 1000 control rows':>25} {'ms/frame':>9} {'rrd [MB]':>9}")
     print(head)
     print("-" * len(head))
-    for name, wall, per_rows, per_frame, size in rows:
+    for name, wall, inside, per_rows, per_frame, size in rows:
         f = lambda v, spec: "-" if v is None else format(v, spec)  # noqa: E731
-        print(f"{name:<44} {wall:>9.3f} {f(per_rows, '.1f'):>22} {f(per_frame, '.1f'):>9} "
+        print(f"{name:<44} {wall:>9.3f} {f(inside, '.3f'):>16} {f(per_rows, '.1f'):>25} "
+              f"{f(per_frame, '.1f'):>9} "
               f"{f(None if size is None else size / 1e6, '.2f'):>9}")
     return 0
 

@@ -108,6 +108,10 @@ def test_rows_match_run_length_and_decimation(tmp_path, decimation, chunk_rows):
     for a in "XYZN":
         np.testing.assert_allclose(data[f"{THRUST}/{a}/limit"]["times"], [0.0, 0.5])
     assert data[DESIRED_PATH]["static"] == 1
+    strip = data[DESIRED_PATH]["chunks"][0].to_record_batch().column("LineStrips3D:strips")
+    pts = strip.to_pylist()[0][0]
+    assert len(pts) == 26  # rows 0, 20, ..., 480 (50 per second) and the last row, 499
+    np.testing.assert_allclose(pts[-1], armftc.Helix()((n_rows - 1) * DT).eta[:3], atol=1e-6)
     assert data[ACTUAL_PATH]["rows"] >= 3
     assert data[ACTUAL_PATH]["times"][-1] == pytest.approx((n_rows - 1) * DT)
     assert any(k.startswith(f"{VEHICLE}/hull/") for k in data)
