@@ -185,28 +185,34 @@ class ARMFTC(Controller):
 
     # -------------------------------------------------------------- analysis
     def lemma1_bound(self, s0_norm: float, *, t0: float = 0.0) -> float:
-        """Fixed-time bound on the reaching time of s (paper Lemma 1 / eq. 23).
+        """Fixed-time bound on the time for s to reach 0 (paper Lemma 1 / eq. 23), computed
+        from the gains for the nominal case.
 
-        Nominal case (phi_hat = phi_bar, no disturbance, no saturation, the plant's own
-        s^T (F* - M*_dot / 2) s >= 0 dropped): with V = s^T M* s / 2 <= lambda ||s||^2 / 2,
-        lambda = lambda_max(M*) = max(m_ii), and ||s|| <= 1 so that
-        ||s||^(1+beta) / (||s||^(1+beta) + mu) >= ||s||^(1+beta) / (1 + mu),
+        Nominal case: phi_hat = phi_bar, no disturbance, no saturation, and the plant's own
+        term s^T (F* - M*_dot / 2) s dropped (the paper's alpha). With V = s^T M* s / 2,
+        lambda_m ||s||^2 / 2 <= V <= lambda_M ||s||^2 / 2 (lambda = extreme m_ii) and
+        min G1 = g1[0], min G2 = g2[0]:
 
-            V_dot <= -G1 ||s||^2 - G2 ||s||^(1+beta) / (1 + mu)
-                  <= -l1 V - l2 V^gamma,   l1 = 2 min(G1) / lambda,
-                  l2 = min(G2) (2 / lambda)^gamma / (1 + mu),   gamma = (1 + beta) / 2,
+          V_dot <= -G1 ||s||^2 - G2 ||s||^(1+beta) / (||s||^(1+beta) + mu).
 
-        with min(G1) = g1[0], min(G2) = g2[0]. Lemma 1 then gives
-        T <= t0 + ln(1 + l1 V0^(1-gamma) / l2) / (l1 (1 - gamma)), V0 = lambda ||s0||^2 / 2
-        (the upper bound of V at t0). It is a bound on reaching s = 0, not a neighbourhood.
+        Phase 1 (||s|| > 1, the fraction is only >= 1/(1+mu)): V_dot <= -l1 V with
+        l1 = 2 g1[0] / lambda_M, until V <= lambda_m / 2, which guarantees ||s|| <= 1:
+        t_a = ln(V0 / V1) / l1 with V0 = lambda_M ||s0||^2 / 2, V1 = lambda_m / 2.
+        Phase 2 (||s|| <= 1): V_dot <= -l1 V - l2 V^gamma, l2 = g2[0] (2 / lambda_M)^gamma /
+        (1 + mu), gamma = (1 + beta) / 2, and Lemma 1 gives
+        t_b = ln(1 + l1 V^(1-gamma) / l2) / (l1 (1 - gamma)) from V = min(V0, V1).
+        Returns t0 + t_a + t_b.
         """
         g = self.gains
-        lam = float(np.max(self.params.m4))
-        V0 = 0.5 * lam * s0_norm ** 2
+        lam_max, lam_min = float(np.max(self.params.m4)), float(np.min(self.params.m4))
         gam = 0.5 * (1.0 + g.beta)
-        l1 = 2.0 * g.g1[0] / lam
-        l2 = g.g2[0] * (2.0 / lam) ** gam / (1.0 + g.mu)
-        return t0 + math.log1p(l1 * V0 ** (1.0 - gam) / l2) / (l1 * (1.0 - gam))
+        l1 = 2.0 * g.g1[0] / lam_max
+        l2 = g.g2[0] * (2.0 / lam_max) ** gam / (1.0 + g.mu)
+        V0, V1 = 0.5 * lam_max * s0_norm ** 2, 0.5 * lam_min
+        t_a = math.log(V0 / V1) / l1 if V0 > V1 else 0.0
+        V = min(V0, V1)
+        t_b = math.log1p(l1 * V ** (1.0 - gam) / l2) / (l1 * (1.0 - gam))
+        return t0 + t_a + t_b
 
 
 class KnownParameterFTC(ARMFTC):
