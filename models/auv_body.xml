@@ -21,11 +21,13 @@
   <geom name="camera_window" class="window" size="0.05 0.04 0.03" pos="0.7 0 -0.04"/>
   <geom name="mast" class="visual" type="box" size="0.06 0.012 0.05" pos="0.15 0 0.16"/>
 
-  <!-- Cruciform tail fins. -->
-  <geom name="fin_top" class="fin" size="0.08 0.006 0.07" pos="-0.7 0 0.14"/>
-  <geom name="fin_bottom" class="fin" size="0.08 0.006 0.07" pos="-0.7 0 -0.14"/>
-  <geom name="fin_port" class="fin" size="0.08 0.07 0.006" pos="-0.7 0.14 0"/>
-  <geom name="fin_starboard" class="fin" size="0.08 0.07 0.006" pos="-0.7 -0.14 0"/>
+  <!-- Cruciform tail fins, x = -0.78 .. -0.62 on the tail cone. Each fin spans radius
+       0.045 .. 0.21 m, so its root sits in the cone along its whole chord (the cone's radius
+       is 0.048 m at the trailing edge x = -0.78 and 0.098 m at the leading edge x = -0.62). -->
+  <geom name="fin_top" class="fin" size="0.08 0.006 0.0825" pos="-0.7 0 0.1275"/>
+  <geom name="fin_bottom" class="fin" size="0.08 0.006 0.0825" pos="-0.7 0 -0.1275"/>
+  <geom name="fin_port" class="fin" size="0.08 0.0825 0.006" pos="-0.7 0.1275 0"/>
+  <geom name="fin_starboard" class="fin" size="0.08 0.0825 0.006" pos="-0.7 -0.1275 0"/>
 
   <!-- Thruster housings (visual only): main propeller shroud, two tunnel thrusters for sway
        and two for heave. -->
