@@ -196,6 +196,9 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
     except BaseException as exc:  # noqa: BLE001 - re-raised below, after flushing
         error = exc
         result.error = f"{type(exc).__name__}: {exc}"
+        if not isinstance(exc, SimulationDivergedError):  # that one names the time already
+            exc.add_note(f"(raised at simulated t = {plant.t:.4f} s, control step {result.n}; "
+                         f"{result.n} rows were recorded)")
         if not isinstance(exc, SimulationDivergedError) and isinstance(exc, FloatingPointError):
             error = SimulationDivergedError(plant.t, plant.state_vector(), str(exc))
     finally:

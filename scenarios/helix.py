@@ -132,6 +132,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"helix.py: {exc}", file=sys.stderr)
         _print_replay(args)
         return 1
+    except KeyboardInterrupt:
+        print(f"\nhelix.py: interrupted at simulated t = {plant.t:.3f} s; what ran so far "
+              "is in the recording", file=sys.stderr)
+        _print_replay(args)
+        return 130
     finally:
         if renderer is not None:
             renderer.close()

@@ -75,3 +75,29 @@ def test_malformed_model_exits_2(tmp_path):
                "--duration", "0.1")
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "bad.xml" in r.stderr
+
+
+def test_ctrl_c_leaves_a_readable_recording(tmp_path):
+    import signal
+    import time
+
+    from armftc.recording import read_recording
+
+    proc = subprocess.Popen(
+        [sys.executable, str(HELIX), "--plant", "simplified", "--duration", "120",
+         "--no-render", "--quiet", "--decimation", "1", "--save", "int.rrd"],
+        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while "helix:" not in (proc.stdout.readline() or "") and time.monotonic() < deadline:
+        pass
+    time.sleep(2.0)  # simulate for a while
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "interrupted at simulated t =" in err and "Traceback" not in err
+    t_stop = float(err.split("t = ")[1].split()[0])
+    content = read_recording(tmp_path / "int.rrd")
+    times = content["error/x"]["times"]
+    assert 0.1 < t_stop < 120 and len(times) > 100
+    assert abs(times[-1] - t_stop) < 0.01  # rows up to the interruption, no further
+    assert "metrics" in content

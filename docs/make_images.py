@@ -1,0 +1,80 @@
+#!/usr/bin/env python3
+"""Regenerate the README's pictures (headless):
+
+    python docs/make_images.py            # writes docs/images/*.png
+
+* chase_frames.png: four chase-camera frames of ARM-FTC's known-parameter variant on the
+  6-DOF MuJoCo plant along the paper's helix (rendered by armftc.rendering.FrameRenderer,
+  the same code that puts frames into the Rerun recording);
+* fig6_errors.png: the paper's Fig. 6 (tracking errors of the three controllers) on the
+  simplified model, from armftc.figures;
+* plants_roll.png: tracking error and roll of the three controllers on the 6-DOF plant.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from armftc.rendering import configure_gl
+
+configure_gl()
+
+import numpy as np  # noqa: E402
+
+import armftc  # noqa: E402
+from armftc import figures  # noqa: E402
+from armftc.controllers import make_controller  # noqa: E402
+from armftc.rendering import FrameRenderer  # noqa: E402
+
+OUT = Path(__file__).resolve().parent / "images"
+
+
+def run(plant, controller, duration=60.0):
+    return armftc.simulate(armftc.make_plant(plant), make_controller(controller), armftc.Helix(),
+                           duration, disturbance=armftc.PaperDisturbance(),
+                           eta0=(0.0, 1.0, 0.0, 0.0))
+
+
+def main() -> None:
+    from PIL import Image
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    OUT.mkdir(parents=True, exist_ok=True)
+    six = {name: run("mujoco", name) for name in ("known", "armftc", "rise")}
+
+    r = six["known"]
+    renderer = FrameRenderer(None, width=480, height=360)
+    tiles = []
+    for t in (2.0, 12.0, 25.0, 40.0):
+        k = int(round(t / r.control_dt))
+        tiles.append(renderer.render(r.position[k], r.quat[k]).copy())
+    renderer.close()
+    grid = np.concatenate([np.concatenate(tiles[:2], axis=1), np.concatenate(tiles[2:], axis=1)])
+    Image.fromarray(grid).save(OUT / "chase_frames.png")
+
+    simple = {name: run("simplified", name) for name in ("known", "armftc", "rise")}
+    figures.figure_errors(simple, OUT / "fig6_errors.png")
+
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    for name, res in six.items():
+        label = figures.LABELS[name]
+        axes[0].semilogy(res.t, np.linalg.norm(res.e[:, :3], axis=1) + 1e-6, lw=0.8, label=label)
+        axes[1].plot(res.t, np.degrees(res.rpy[:, 0]), lw=0.8, label=label)
+    axes[0].set_ylabel("|position error| [m]")
+    axes[1].set_ylabel("roll [deg]")
+    axes[1].set_xlabel("t [s]")
+    axes[0].legend(fontsize=8)
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    fig.suptitle("6-DOF MuJoCo plant: the 4-DOF-designed controllers meet roll")
+    fig.tight_layout()
+    fig.savefig(OUT / "plants_roll.png", dpi=110)
+    plt.close(fig)
+    for p in sorted(OUT.glob("*.png")):
+        print(f"wrote {p}")
+
+
+if __name__ == "__main__":
+    main()
