@@ -15,24 +15,23 @@ class UsageError(ValueError):
     """Bad command-line input discovered after parsing (exit status 2)."""
 
 
-def positive_float(text: str) -> float:
+def _number(text: str, *, strict: bool) -> float:
     try:
         v = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not math.isfinite(v) or v <= 0:
-        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
+    if not math.isfinite(v) or v < 0 or (strict and v == 0):
+        raise argparse.ArgumentTypeError(
+            f"expected a finite number {'>' if strict else '>='} 0, got {text!r}")
     return v
+
+
+def positive_float(text: str) -> float:
+    return _number(text, strict=True)
 
 
 def nonnegative_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not math.isfinite(v) or v < 0:
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
-    return v
+    return _number(text, strict=False)
 
 
 def positive_int(text: str) -> int:

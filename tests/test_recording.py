@@ -65,13 +65,7 @@ class Bomb:
         pass
 
 
-@pytest.fixture(autouse=True)
-def strict_rerun():
-    """Strict mode (as ``rr.script_setup`` sets it): a malformed log call raises."""
-    before = rr.strict_mode()
-    rr.set_strict_mode(True)
-    yield
-    rr.set_strict_mode(before)
+pytestmark = pytest.mark.usefixtures("strict_rerun")
 
 
 def _text(entity):

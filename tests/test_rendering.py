@@ -22,18 +22,15 @@ import armftc  # noqa: E402
 from armftc.recording import CAMERA, open_recording, read_recording  # noqa: E402
 from armftc.rendering import FrameRenderer, RenderingUnavailableError  # noqa: E402
 
+# CI installs Mesa and sets ARMFTC_REQUIRE_GL=1, so that a broken GL fails instead of skipping.
+if BACKEND is None and os.environ.get("ARMFTC_REQUIRE_GL") == "1":
+    raise RuntimeError("ARMFTC_REQUIRE_GL=1 but no OpenGL backend (EGL/OSMesa) works")
 needs_gl = pytest.mark.skipif(BACKEND is None, reason="no OpenGL backend (EGL/OSMesa) works")
 W, H = 160, 120
 ROOT = Path(__file__).resolve().parent.parent
 
 
-@pytest.fixture(autouse=True)
-def strict_rerun():
-    import rerun as rr
-    before = rr.strict_mode()
-    rr.set_strict_mode(True)
-    yield
-    rr.set_strict_mode(before)
+pytestmark = pytest.mark.usefixtures("strict_rerun")
 
 
 class PD:
