@@ -72,8 +72,8 @@ def main() -> None:
     fig.tight_layout()
     fig.savefig(OUT / "plants_roll.png", dpi=110)
     plt.close(fig)
-    for p in sorted(OUT.glob("*.png")):
-        print(f"wrote {p}")
+    for name in ("chase_frames.png", "fig6_errors.png", "plants_roll.png"):
+        print(f"wrote {OUT / name}")
 
 
 if __name__ == "__main__":
