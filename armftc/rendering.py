@@ -312,9 +312,10 @@ class FrameRenderer:
 
     def _unavailable(self, reason: str) -> None:
         self.unavailable_reason = reason
-        msg = f"rendering unavailable ({reason}); continuing without frames"
         if self.required:
-            raise RenderingUnavailableError(msg)
+            raise RenderingUnavailableError(f"rendering was required but no OpenGL backend "
+                                            f"works ({reason})")
+        msg = f"rendering unavailable ({reason}); continuing without frames"
         _log.warning(msg)
 
     @property

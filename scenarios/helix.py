@@ -66,6 +66,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from armftc.rendering import RenderingUnavailableError
+
+    try:
+        return _main(argv)
+    except RenderingUnavailableError as exc:  # --render / --video asked for frames
+        raise ValueError(f"{exc}; install Mesa's EGL or OSMesa, or drop --render/--video") \
+            from None
+
+
+def _main(argv: list[str] | None) -> int:
     args = build_parser().parse_args(argv)
     if args.video is not None and args.video.suffix.lower() != ".mp4":
         raise ValueError(f"--video: expected a .mp4 path, got {str(args.video)!r}")

@@ -101,3 +101,53 @@ def test_ctrl_c_leaves_a_readable_recording(tmp_path):
     assert 0.1 < t_stop < 120 and len(times) > 100
     assert abs(times[-1] - t_stop) < 0.01  # rows up to the interruption, no further
     assert "metrics" in content
+
+
+def _broken_gl_env():
+    import os
+    return {**os.environ, "MUJOCO_GL": "egl", "__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent"}
+
+
+def test_without_gl_the_run_goes_on_without_frames(tmp_path):
+    r = subprocess.run([sys.executable, str(HELIX), "--plant", "simplified", "--duration", "0.2",
+                        "--quiet", "--save", "x.rrd"], cwd=tmp_path, capture_output=True,
+                       text=True, timeout=300, env=_broken_gl_env())
+    assert r.returncode == 0, r.stderr
+    warnings = [ln for ln in r.stderr.splitlines() if "continuing without frames" in ln]
+    assert len(warnings) == 1 and "Traceback" not in r.stderr
+    assert "frames rendered: 0" in r.stdout
+
+
+def test_without_gl_explicit_render_request_fails_with_one_line(tmp_path):
+    r = subprocess.run([sys.executable, str(HELIX), "--plant", "simplified", "--duration", "0.2",
+                        "--quiet", "--render", "--save", "x.rrd"], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=300, env=_broken_gl_env())
+    assert r.returncode == 2
+    assert r.stderr.strip().count("\n") == 0 and "no OpenGL backend works" in r.stderr
+    assert not (tmp_path / "x.rrd").exists()
+
+
+def test_readme_quick_start_from_a_fresh_clone(tmp_path):
+    """The README's main command, as written, in a clone of the committed tree (defaults:
+    60 s of ARM-FTC on the 6-DOF plant with rendering). Slow (about two minutes)."""
+    import os
+    import shutil
+
+    readme = (ROOT / "README.md").read_text()
+    quick = readme.split("## Quick start", 1)[1].split("```bash", 1)[1].split("```", 1)[0]
+    commands = [ln.strip() for ln in quick.strip().splitlines() if ln.strip()]
+    assert len(commands) == 2 and commands[1] == "python -m pytest -q"
+    assert commands[0].endswith("&& python scenarios/helix.py")
+    if shutil.which("git") is None or not (ROOT / ".git").exists():
+        pytest.skip("not a git checkout")
+    clone = tmp_path / "clone"
+    subprocess.run(["git", "clone", "-q", str(ROOT), str(clone)], check=True, timeout=120)
+    env = {**os.environ, "PYTHONPATH": str(clone)}  # the clone's package, not the installed one
+    r = subprocess.run([sys.executable, "scenarios/helix.py"], cwd=clone, env=env,
+                       capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "mujoco" in r.stdout and "armftc" in r.stdout and "rerun helix.rrd" in r.stdout
+    from armftc.recording import read_recording
+    content = read_recording(clone / "helix.rrd")
+    assert content["error/x"]["times"][-1] == pytest.approx(60.0, abs=0.02)
+    assert len(content["camera/chase"]["times"]) == 1800
