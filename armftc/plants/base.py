@@ -24,6 +24,7 @@ import numpy as np
 
 from armftc.disturbances import Disturbance
 from armftc.errors import SimulationDivergedError
+from armftc.kinematics import world_to_body
 from armftc.params import AUVParams
 
 __all__ = ["Plant", "as_vector"]
@@ -142,9 +143,8 @@ class Plant(abc.ABC):
 
     @property
     def nu4(self) -> np.ndarray:
-        e = self.eta_dot
-        c, s = np.cos(self.eta[3]), np.sin(self.eta[3])
-        return np.array([c * e[0] + s * e[1], -s * e[0] + c * e[1], e[2], e[3]])
+        """(4,) [u, v, w, r] as the 4-DOF controller sees it: J(psi)^-1 eta_dot."""
+        return world_to_body(self.eta[3], self.eta_dot)
 
     @property
     def position(self) -> np.ndarray:

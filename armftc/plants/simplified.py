@@ -12,6 +12,12 @@ from armftc.plants.base import Plant
 __all__ = ["SimplifiedPlant"]
 
 
+def _eta_dot(psi: float, q: np.ndarray) -> np.ndarray:
+    """J(psi) q with scalar trigonometry (the RK4 stages call it four times a step)."""
+    c, s = math.cos(psi), math.sin(psi)
+    return np.array([c * q[0] - s * q[1], s * q[0] + c * q[1], q[2], q[3]])
+
+
 class SimplifiedPlant(Plant):
     """M q_dot + C(q) q + D q + d(q) + tau_u = sat(tau), eta_dot = J(psi) q.
 
@@ -34,9 +40,7 @@ class SimplifiedPlant(Plant):
 
     def _deriv(self, t, eta, q, tau):
         tau_u = self.disturbance_force(t, eta, q)
-        c, s = math.cos(eta[3]), math.sin(eta[3])
-        eta_dot = np.array([c * q[0] - s * q[1], s * q[0] + c * q[1], q[2], q[3]])
-        return eta_dot, model4.acceleration(self.params, q, tau, tau_u), tau_u
+        return _eta_dot(eta[3], q), model4.acceleration(self.params, q, tau, tau_u), tau_u
 
     def _integrate(self, tau):
         h, t, e, q = self.dt, self.t, self._eta, self._q
@@ -54,9 +58,7 @@ class SimplifiedPlant(Plant):
 
     @property
     def eta_dot(self):
-        c, s = math.cos(self._eta[3]), math.sin(self._eta[3])
-        q = self._q
-        return np.array([c * q[0] - s * q[1], s * q[0] + c * q[1], q[2], q[3]])
+        return _eta_dot(self._eta[3], self._q)
 
     @property
     def nu(self):
