@@ -151,3 +151,18 @@ def test_readme_quick_start_from_a_fresh_clone(tmp_path):
     content = read_recording(clone / "helix.rrd")
     assert content["error/x"]["times"][-1] == pytest.approx(60.0, abs=0.02)
     assert len(content["camera/chase"]["times"]) == 1800
+
+
+def test_same_inputs_same_outputs_across_processes(tmp_path):
+    """Two processes, same seed: identical metrics (wall times aside); another seed differs."""
+    def metrics(seed, name):
+        r = _helix(tmp_path, "--plant", "mujoco", "--duration", "1", "--no-render", "--quiet",
+                   "--initial-noise", "0.2", "--seed", str(seed), "--metrics", name,
+                   "--save", f"{name}.rrd")
+        assert r.returncode == 0, r.stderr
+        m = json.loads((tmp_path / name).read_text())
+        return {k: v for k, v in m.items() if "wall" not in k and k != "realtime_factor"}
+
+    a, b, c = metrics(3, "a.json"), metrics(3, "b.json"), metrics(4, "c.json")
+    assert a == b
+    assert a["max_abs_error"] != c["max_abs_error"]
