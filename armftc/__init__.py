@@ -9,12 +9,15 @@ from armftc.references import Helix, Constant, ReferenceSample
 from armftc.disturbances import PaperDisturbance, NoDisturbance, make_disturbance
 from armftc.errors import SimulationDivergedError
 from armftc.plants import Plant, SimplifiedPlant, make_plant, PLANTS
-from armftc.controllers.base import Controller, State
+from armftc.controllers import (ARMFTC, ARMFTCGains, Controller, KnownParameterFTC, RISE,
+                                RISEGains, State, make_controller)
+from armftc.regressor import known_phi, regressor
 from armftc.runner import SimulationResult, simulate
 
 __all__ = [
     "AUVParams", "Helix", "Constant", "ReferenceSample", "PaperDisturbance", "NoDisturbance",
     "make_disturbance", "SimulationDivergedError", "Plant", "SimplifiedPlant", "make_plant",
-    "PLANTS", "Controller", "State", "SimulationResult", "simulate",
+    "PLANTS", "Controller", "State", "ARMFTC", "ARMFTCGains", "KnownParameterFTC", "RISE",
+    "RISEGains", "make_controller", "known_phi", "regressor", "SimulationResult", "simulate",
 ]
 __version__ = "0.1.0"
