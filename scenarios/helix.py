@@ -35,6 +35,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--controller", default="armftc",
                         help="armftc | known | rise | module:Class | file.py:Class "
                              "(default: armftc)")
+    parser.add_argument("--gain", action="append", default=[], metavar="NAME=VALUE",
+                        help="override a controller gain, repeatable: --gain psi_gain=0.05 "
+                             "--gain K1=8,8,8,10 (fields of ARMFTCGains / RISEGains)")
     parser.add_argument("--duration", type=positive_float, default=60.0,
                         help="simulated seconds (default 60)")
     parser.add_argument("--dt", type=positive_float, default=1e-3,
@@ -92,7 +95,7 @@ def _main(argv: list[str] | None) -> int:
     import numpy as np
 
     import armftc
-    from armftc.controllers import make_controller
+    from armftc.controllers import make_controller, parse_gains
     from armftc.metrics import format_table
 
     params = armftc.AUVParams()
@@ -100,7 +103,7 @@ def _main(argv: list[str] | None) -> int:
         raise ValueError("--model applies to the MuJoCo plants, not --plant simplified")
     extra = {} if args.model is None else {"model_path": args.model}
     plant = armftc.make_plant(args.plant, params, dt=args.dt, **extra)
-    controller = make_controller(args.controller, params)
+    controller = make_controller(args.controller, params, gains=parse_gains(args.gain))
     reference = armftc.Helix()
     disturbance = armftc.make_disturbance(args.disturbance)
     eta0 = np.array([0.0, 1.0, 0.0, 0.0])  # the paper's initial pose

@@ -153,3 +153,13 @@ def test_diverging_controller_stops_with_time_and_keeps_rows():
 
     with pytest.raises(armftc.SimulationDivergedError, match=r"t = 0\.50"):
         _run(Blowup(), 2.0, None)
+
+
+def test_gains_by_name_reach_the_controller():
+    from armftc.controllers import parse_gains
+    gains = parse_gains(["psi_gain=0.05", "K1=8,8,8,10"])
+    assert gains == {"psi_gain": 0.05, "K1": (8.0, 8.0, 8.0, 10.0)}
+    c = make_controller("armftc", gains=gains)
+    assert c.gains.psi_gain == 0.05 and c.gains.K1 == (8.0, 8.0, 8.0, 10.0)
+    assert c.gains.alpha == ARMFTCGains().alpha  # the rest keeps the paper's values
+    assert make_controller("rise", gains={"ks": 150}).gains.ks == 150

@@ -56,6 +56,11 @@ def test_user_controller_from_the_command_line(tmp_path):
     (["--save", "missing_dir/x.rrd"], "does not exist"),
     (["--model", "missing.xml", "--plant", "mujoco"], "model file not found"),
     (["--video", "out.avi"], ".mp4"),
+    (["--gain", "alpha=1.5"], "alpha"),
+    (["--gain", "K1=8,8,-1,8"], "K1"),
+    (["--gain", "foo=1"], "unknown gain 'foo'"),
+    (["--gain", "K1"], "NAME=VALUE"),
+    (["--controller", "rise", "--gain", "psi_gain=1"], "unknown gain 'psi_gain'"),
 ])
 def test_bad_input_exits_2_with_one_line_and_leaves_recording_alone(tmp_path, args, needle):
     sentinel = tmp_path / "helix.rrd"

@@ -7,6 +7,7 @@ constructed as ``Class(params)`` if it accepts a parameter argument, else ``Clas
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import importlib.util
 import inspect
@@ -18,7 +19,7 @@ from armftc.controllers.base import Controller, State
 from armftc.controllers.rise import RISE, RISEGains
 
 __all__ = ["Controller", "State", "ARMFTC", "ARMFTCGains", "KnownParameterFTC", "RISE",
-           "RISEGains", "CONTROLLERS", "make_controller", "load_object"]
+           "RISEGains", "CONTROLLERS", "make_controller", "parse_gains", "load_object"]
 
 CONTROLLERS = {"armftc": ARMFTC, "known": KnownParameterFTC, "rise": RISE}
 
@@ -49,10 +50,44 @@ def load_object(spec: str):
         raise ValueError(f"{module_name!r} has no attribute {attr!r}") from None
 
 
-def make_controller(name: str, params=None, **kwargs):
-    """Controller by name ("armftc", "known", "rise") or by "module:Class"."""
+_GAINS = {ARMFTC: ARMFTCGains, KnownParameterFTC: ARMFTCGains, RISE: RISEGains}
+
+
+def parse_gains(items) -> dict:
+    """``["psi_gain=0.05", "K1=8,8,8,10"]`` -> {"psi_gain": 0.05, "K1": (8, 8, 8, 10)}."""
+    out = {}
+    for item in items:
+        key, sep, text = str(item).partition("=")
+        key = key.strip()
+        if not sep or not key or not text.strip():
+            raise ValueError(f"gain: expected NAME=VALUE (VALUE a number or comma-separated "
+                             f"numbers), got {item!r}")
+        try:
+            values = tuple(float(v) for v in text.split(","))
+        except ValueError:
+            raise ValueError(f"gain {key}: expected numbers, got {text!r}") from None
+        out[key] = values[0] if len(values) == 1 else values
+    return out
+
+
+def make_controller(name: str, params=None, *, gains: dict | None = None, **kwargs):
+    """Controller by name ("armftc", "known", "rise") or by "module:Class".
+
+    ``gains`` overrides fields of the built-ins' gain dataclass (:class:`ARMFTCGains`,
+    :class:`RISEGains`); for a user's controller it is passed as ``gains=`` if the
+    constructor takes one. Unknown or out-of-range gains raise ValueError.
+    """
     if name in CONTROLLERS:
-        return CONTROLLERS[name](params, **kwargs)
+        cls = CONTROLLERS[name]
+        if gains:
+            gains_cls = _GAINS[cls]
+            known = [f.name for f in dataclasses.fields(gains_cls)]
+            unknown = sorted(set(gains) - set(known))
+            if unknown:
+                raise ValueError(f"unknown gain {unknown[0]!r} for controller {name!r}; "
+                                 f"expected one of {', '.join(known)}")
+            kwargs["gains"] = gains_cls(**gains)
+        return cls(params, **kwargs)
     if ":" not in name:
         raise ValueError(f"unknown controller {name!r}; expected one of "
                          f"{', '.join(CONTROLLERS)} or 'module:Class'")
@@ -60,10 +95,14 @@ def make_controller(name: str, params=None, **kwargs):
     if not callable(factory):
         raise ValueError(f"{name!r} is not callable")
     try:
-        takes_params = "params" in inspect.signature(factory).parameters
+        accepted = inspect.signature(factory).parameters
     except (TypeError, ValueError):
-        takes_params = False
-    ctrl = factory(params, **kwargs) if takes_params else factory(**kwargs)
+        accepted = {}
+    if gains:
+        if "gains" not in accepted:
+            raise ValueError(f"{name!r} takes no 'gains' argument; drop the gains")
+        kwargs["gains"] = gains
+    ctrl = factory(params, **kwargs) if "params" in accepted else factory(**kwargs)
     if not callable(ctrl) or not hasattr(ctrl, "reset"):
         raise ValueError(f"{name!r} did not build a controller: expected reset() and "
                          "__call__(t, state, reference) -> tau")
