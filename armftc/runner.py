@@ -203,13 +203,12 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
             error = SimulationDivergedError(plant.t, plant.state_vector(), str(exc))
     finally:
         from armftc.metrics import compute_metrics  # local: metrics imports the result type
-        for i, obs in enumerate(observers):
+        sim_wall = clock() - wall0 - sum(obs_time)  # the loop itself, without the observers
+        result.metrics = compute_metrics(result, wall_time=sim_wall,
+                                         reach_threshold=reach_threshold)
+        for i, obs in enumerate(observers):  # metrics first, so that observers record them
             c0 = clock()
             try:
-                if i == 0:  # metrics first, so that observers can record them
-                    result.metrics = compute_metrics(
-                        result, wall_time=clock() - wall0 - sum(obs_time),
-                        reach_threshold=reach_threshold)
                 obs.on_end(result, error)
             except Exception as exc:  # an observer failing must not hide the run's own error
                 if error is None:
@@ -220,9 +219,7 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
         for obs, dt_obs in zip(observers, obs_time):
             key = type(obs).__name__
             result.timings[key] = result.timings.get(key, 0.0) + dt_obs
-        result.timings["simulation"] = wall - sum(obs_time)
-        result.metrics = compute_metrics(result, wall_time=result.timings["simulation"],
-                                         reach_threshold=reach_threshold)
+        result.timings["simulation"] = sim_wall
         result.metrics["wall_time_total_s"] = wall
     if error is not None:
         raise error
