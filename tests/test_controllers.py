@@ -163,3 +163,14 @@ def test_gains_by_name_reach_the_controller():
     assert c.gains.psi_gain == 0.05 and c.gains.K1 == (8.0, 8.0, 8.0, 10.0)
     assert c.gains.alpha == ARMFTCGains().alpha  # the rest keeps the paper's values
     assert make_controller("rise", gains={"ks": 150}).gains.ks == 150
+
+
+def test_freezing_adaptation_under_saturation_prevents_windup():
+    """Fast adaptation (psi_gain = 0.5) winds up under the 300 N saturation and diverges;
+    holding phi_hat while the command saturates (conditional integration) keeps it bounded."""
+    fast = dict(psi_gain=0.5)
+    wound = _run(ARMFTC(gains=ARMFTCGains(**fast)), 30.0, armftc.PaperDisturbance())
+    held = _run(ARMFTC(gains=ARMFTCGains(**fast, freeze_when_saturated=True)), 30.0,
+                armftc.PaperDisturbance())
+    assert np.abs(wound.e[-5000:, :2]).max() > 1.0
+    assert np.abs(held.e[-5000:, :2]).max() < 0.3

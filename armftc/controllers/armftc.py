@@ -69,6 +69,11 @@ class ARMFTCGains:
     delta: float = 1.0           # projection gain
     e_min: float = 1e-4          # regularisation of |e|^(alpha-1), m or rad
     s_min: float = 1e-9          # regularisation of ||s|| in negative powers
+    freeze_when_saturated: bool = False
+    # Not in the paper (off by default): hold phi_hat while any axis of the body command
+    # exceeds params.tau_max (conditional integration, a standard anti-windup). The paper's
+    # law integrates as if the unsaturated command had been applied; with fast adaptation
+    # (psi_gain = 0.5) that winds the estimates up and the loop diverges.
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
@@ -88,6 +93,7 @@ class ARMFTCGains:
                 raise ValueError(f"ARMFTCGains.{name}: expected (constant > 0, coefficient >= 0),"
                                  f" got {getattr(self, name)!r}")
             set_(name, v)
+        set_("freeze_when_saturated", bool(self.freeze_when_saturated))
         if not self.delta >= 0:
             raise ValueError(f"ARMFTCGains.delta: expected >= 0, got {self.delta!r}")
         if not self.phi_min < self.phi_max:
@@ -120,6 +126,7 @@ class ARMFTC(Controller):
         g = self.gains
         self._K1, self._K2, self._Fn = (np.array(x) for x in (g.K1, g.K2, g.Fn))
         self._sigma = np.array(g.sigma)
+        self._tau_max = self.params.tau_max_array
         self._Z = np.zeros((4, N_PARAMS))
         self.reset()
 
@@ -178,10 +185,13 @@ class ARMFTC(Controller):
                 phi_dot = phi_dot - np.where(upper | lower, proj, 0.0)
             self.phi_hat_dot = g.psi_gain * phi_dot
 
+        tau = world_to_body(eta[3], tau_world)
+        if self.adaptive and g.freeze_when_saturated and np.any(np.abs(tau) > self._tau_max):
+            self.phi_hat_dot = np.zeros(N_PARAMS)
         self.s = s
         self._e_prev = e
         self.tau_world = tau_world
-        return world_to_body(eta[3], tau_world)
+        return tau
 
     # -------------------------------------------------------------- analysis
     def lemma1_bound(self, s0_norm: float, *, t0: float = 0.0) -> float:
