@@ -8,7 +8,6 @@ import subprocess
 
 import numpy as np
 import pytest
-import rerun as rr
 import rerun.blueprint as rrb
 
 import armftc

@@ -20,7 +20,7 @@ BACKEND = configure_gl()  # before anything imports mujoco in this module's test
 
 import armftc  # noqa: E402
 from armftc.recording import CAMERA, open_recording, read_recording  # noqa: E402
-from armftc.rendering import FrameRenderer, RenderingUnavailableError  # noqa: E402
+from armftc.rendering import FrameRenderer  # noqa: E402
 
 # CI installs Mesa and sets ARMFTC_REQUIRE_GL=1, so that a broken GL fails instead of skipping.
 if BACKEND is None and os.environ.get("ARMFTC_REQUIRE_GL") == "1":
