@@ -21,6 +21,7 @@ def adaptive_paper_60s():
     return _run(ARMFTC(), 60.0, armftc.PaperDisturbance())
 
 
+@pytest.mark.slow
 def test_known_parameters_drive_s_below_001_within_10s():
     r = _run(KnownParameterFTC(), 12.0, armftc.NoDisturbance())
     s_norm = np.linalg.norm(r.s, axis=1)
@@ -30,6 +31,7 @@ def test_known_parameters_drive_s_below_001_within_10s():
     assert np.all(s_norm[r.t >= 10.0] < 0.01)
 
 
+@pytest.mark.slow
 def test_adaptive_keeps_phi_hat_and_error_bounded_with_disturbance(adaptive_paper_60s):
     r = adaptive_paper_60s
     assert r.metrics["completed"]
@@ -42,6 +44,7 @@ def test_adaptive_keeps_phi_hat_and_error_bounded_with_disturbance(adaptive_pape
     assert r.metrics["saturation_fraction"][1] > 0.0    # it did hit the 300 N limit
 
 
+@pytest.mark.slow
 def test_adaptation_moves_phi_and_follows_the_gradient(adaptive_paper_60s):
     r = adaptive_paper_60s
     assert np.abs(r.phi_hat[-1] - r.phi_hat[0]).max() > 0.1
@@ -50,6 +53,7 @@ def test_adaptation_moves_phi_and_follows_the_gradient(adaptive_paper_60s):
     assert np.all(r.phi_hat[-1][[0, 1, 13, 14, 23, 26]] > r.phi_hat[0][[0, 1, 13, 14, 23, 26]])
 
 
+@pytest.mark.slow
 def test_identical_results_on_repeated_runs():
     a = _run(ARMFTC(), 3.0, armftc.PaperDisturbance())
     b = _run(ARMFTC(), 3.0, armftc.PaperDisturbance())
@@ -57,6 +61,7 @@ def test_identical_results_on_repeated_runs():
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
 
 
+@pytest.mark.slow
 def test_controller_reset_restarts_from_scratch():
     c = ARMFTC()
     a = _run(c, 2.0, armftc.PaperDisturbance())
@@ -64,6 +69,7 @@ def test_controller_reset_restarts_from_scratch():
     np.testing.assert_array_equal(a.tau_cmd, b.tau_cmd)
 
 
+@pytest.mark.slow
 def test_rise_tracks_and_start_gains_are_unstable():
     tuned = _run(RISE(), 20.0, armftc.PaperDisturbance())
     assert np.linalg.norm(tuned.metrics["rms_error_tail"]) < 0.05
@@ -165,6 +171,7 @@ def test_gains_by_name_reach_the_controller():
     assert make_controller("rise", gains={"ks": 150}).gains.ks == 150
 
 
+@pytest.mark.slow
 def test_freezing_adaptation_under_saturation_prevents_windup():
     """Fast adaptation (psi_gain = 0.5) winds up under the 300 N saturation and diverges;
     holding phi_hat while the command saturates (conditional integration) keeps it bounded."""

@@ -66,6 +66,7 @@ def test_energy_strictly_dissipated_with_damping():
     assert np.all(np.diff(energy) < 0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("axis", range(4))
 def test_terminal_velocity_is_root_of_drag_law(axis):
     force = 50.0

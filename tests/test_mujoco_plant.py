@@ -138,6 +138,7 @@ def test_added_mass_ten_times_rigid_mass_is_stable_and_exact(dof):
 
 
 # --------------------------------------------------------------------- drag and restoring
+@pytest.mark.slow
 @pytest.mark.parametrize("dof", [6, 4])
 @pytest.mark.parametrize("axis", range(4))
 def test_terminal_velocity_is_root_of_drag_law(dof, axis):
@@ -300,6 +301,7 @@ def _open_loop_gap(dt):
     return gap_eta, gap_nu, np.abs(b.eta).max()
 
 
+@pytest.mark.slow
 def test_mujoco_4dof_reproduces_simplified_plant_open_loop():
     """Same continuous model, different integrators: MuJoCo's semi-implicit Euler (first
     order) vs RK4, so the gap is O(dt): measured 2.5 mm and 0.8 mm/s over 10 s of +-150 N
@@ -333,6 +335,7 @@ class PDFeedforward:
                 + model4.damping_force(self.params, q))
 
 
+@pytest.mark.slow
 def test_mujoco_4dof_reproduces_simplified_plant_on_closed_loop_helix():
     """Paper helix with the paper disturbance, 20 s, PD + feedforward at the plant rate.
     The feedback keeps the O(dt) integrator gap bounded: measured 3.5 mm at 1 ms; tolerance

@@ -16,6 +16,7 @@ def _gap(dt):
     return np.abs(runs[0].eta - runs[1].eta).max()
 
 
+@pytest.mark.slow
 def test_closed_loop_helix_agrees_to_first_order_in_dt():
     coarse, fine = _gap(1e-3), _gap(5e-4)
     # Measured: 4.5e-4 m at 1 ms (against a 1 m initial error and a 2 m helix); the
