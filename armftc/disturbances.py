@@ -21,7 +21,7 @@ class Disturbance(Protocol):
 
 @dataclasses.dataclass(frozen=True)
 class PaperDisturbance:
-    """tau_u = [20 cos(100 t x), 20 sin(200 t), 10 sin(40 t y), 20 cos(0.1 psi)].
+    """tau_u = [20 cos(100 t y), 20 sin(200 t), 10 sin(40 t x), 20 cos(0.1 psi)].
 
     Paper section 4 prints [20 cos(100 t x2), 20 sin(200 t), 10 sin(40 t x1),
     20 cos(0.1 x4)] with x1 = x, x2 = y, x4 = psi: the state sits inside the trigonometric
