@@ -11,8 +11,8 @@ import pytest
 import rerun.blueprint as rrb
 
 import armftc
-from armftc.recording import (ACTUAL_PATH, ATTITUDE, DESIRED_PATH, DISTURBANCE, ERROR,
-                              ERROR_MESSAGE, METRICS, PHI_HAT, S_NORM, THRUST, VEHICLE,
+from armftc.recording import (ACTUAL_PATH, ATTITUDE, CAMERA, DESIRED_PATH, DISTURBANCE,
+                              ERROR, ERROR_MESSAGE, METRICS, PHI_HAT, S_NORM, THRUST, VEHICLE,
                               RerunLogger, make_blueprint, open_recording, read_recording)
 
 DT = 1e-3
@@ -64,7 +64,8 @@ class Bomb:
         pass
 
 
-pytestmark = pytest.mark.usefixtures("strict_rerun")
+pytestmark = [pytest.mark.usefixtures("strict_rerun"),
+              pytest.mark.slow]  # recordings and frames: not in the mutation selection
 
 
 def _text(entity):
@@ -73,8 +74,9 @@ def _text(entity):
     return v[0] if isinstance(v, list) else v
 
 
-def _run(path, duration, *, controller=None, observers=(), **logger_kw):
-    rec = open_recording(path, blueprint=make_blueprint(has_phi=True))
+def _run(path, duration, *, controller=None, observers=(), blueprint=None, **logger_kw):
+    rec = open_recording(path, blueprint=make_blueprint(has_phi=True) if blueprint is None
+                         else blueprint)
     logger = RerunLogger(rec, **logger_kw)
     try:
         armftc.simulate(armftc.SimplifiedPlant(dt=DT), controller or PD(), armftc.Helix(),
@@ -200,10 +202,26 @@ def test_blueprint_is_saved_with_the_recording(tmp_path, has_phi, has_video):
     bp = make_blueprint(has_phi=has_phi, has_video=has_video)
     assert isinstance(bp, rrb.Blueprint)
     path = tmp_path / "run.rrd"
-    rec, _ = _run(path, 0.05)
+    rec, _ = _run(path, 0.05, blueprint=bp)
     rec.disconnect()
     from rerun.chunk import RrdReader
-    assert RrdReader(str(path)).blueprints()
+    reader = RrdReader(str(path))
+    (store,) = reader.blueprints()
+    views = set()  # (view class, origin) of every view the saved blueprint holds
+    for chunk in reader.stream(store=store):
+        batch = chunk.to_record_batch()
+        if "ViewBlueprint:class_identifier" in batch.schema.names:
+            kind, origin = (batch.column(f"ViewBlueprint:{c}").to_pylist()[0][0]
+                            for c in ("class_identifier", "space_origin"))
+            views.add((kind, origin))
+    expected = {("3D", "world"), ("TextDocument", METRICS), ("TimeSeries", ERROR),
+                ("TimeSeries", S_NORM), ("TimeSeries", ATTITUDE), ("TimeSeries", DISTURBANCE),
+                *(("TimeSeries", f"{THRUST}/{a}") for a in "XYZN")}
+    if has_phi:
+        expected.add(("TimeSeries", PHI_HAT))
+    if has_video:
+        expected.add(("2D", CAMERA))
+    assert views == expected
 
 
 def test_reference_gives_the_full_desired_path_at_start(tmp_path):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ctypes.util
 import io
 import json
 import math
@@ -30,7 +31,8 @@ W, H = 160, 120
 ROOT = Path(__file__).resolve().parent.parent
 
 
-pytestmark = pytest.mark.usefixtures("strict_rerun")
+pytestmark = [pytest.mark.usefixtures("strict_rerun"),
+              pytest.mark.slow]  # recordings and frames: not in the mutation selection
 
 
 class PD:
@@ -197,7 +199,17 @@ _RUN = """
 _BROKEN_EGL = {"__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent"}
 
 
+# The fallback needs the OSMesa library itself (Debian: libosmesa6). Where it is missing the
+# test cannot show anything and is skipped, unless ARMFTC_REQUIRE_GL=1 (CI installs it), where
+# its absence must fail.
+_HAS_OSMESA = ctypes.util.find_library("OSMesa") is not None
+needs_osmesa = pytest.mark.skipif(
+    not _HAS_OSMESA and os.environ.get("ARMFTC_REQUIRE_GL") != "1",
+    reason="OSMesa is not installed (libOSMesa; Debian: libosmesa6): no fallback to test")
+
+
 @needs_gl
+@needs_osmesa
 def test_falls_back_to_osmesa_when_egl_fails():
     out = _child(_RUN, **_BROKEN_EGL)
     assert out == {**out, "backend": "osmesa", "frames": 2, "required": "ok"}

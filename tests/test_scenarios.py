@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # subprocesses, recordings, frames: not in the mutation selection
+
 ROOT = Path(__file__).resolve().parent.parent
 HELIX = ROOT / "scenarios" / "helix.py"
 KEYS = {"plant", "controller", "duration_s", "dt_s", "rms_error", "rms_error_tail",
@@ -83,28 +85,36 @@ def test_malformed_model_exits_2(tmp_path):
 
 
 def test_ctrl_c_leaves_a_readable_recording(tmp_path):
-    import signal
-    import time
-
+    """Ctrl-C on a simulated-time trigger, not a wall-clock sleep: the user controller sends
+    SIGINT to its own process when the simulated t first reaches t_stop (os.kill handles a
+    signal sent to the calling process before it returns, so KeyboardInterrupt is raised in
+    that very call, before the row at t_stop is recorded)."""
     from armftc.recording import read_recording
 
-    proc = subprocess.Popen(
-        [sys.executable, str(HELIX), "--plant", "simplified", "--duration", "120",
-         "--no-render", "--quiet", "--decimation", "1", "--save", "int.rrd"],
-        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 120
-    while "helix:" not in (proc.stdout.readline() or "") and time.monotonic() < deadline:
-        pass
-    time.sleep(2.0)  # simulate for a while
-    proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, err
-    assert "interrupted at simulated t =" in err and "Traceback" not in err
-    t_stop = float(err.split("t = ")[1].split()[0])
+    t_stop, dt = 0.5, 1e-3
+    (tmp_path / "stopper.py").write_text(
+        "import os, signal\n"
+        "class Stop:\n"
+        "    name = 'stop'\n"
+        "    def __init__(self):\n"
+        "        self.sent = False\n"
+        "    def reset(self): pass\n"
+        "    def __call__(self, t, state, ref):\n"
+        f"        if not self.sent and t >= {t_stop} - 1e-9:\n"
+        "            self.sent = True\n"
+        "            os.kill(os.getpid(), signal.SIGINT)\n"
+        "        return 300 * (ref.eta - state.eta) + 100 * (ref.eta_dot - state.eta_dot)\n")
+    r = _helix(tmp_path, "--plant", "simplified", "--controller", "./stopper.py:Stop",
+               "--duration", "3", "--dt", str(dt), "--no-render", "--quiet",
+               "--decimation", "1", "--save", "int.rrd")
+    assert r.returncode == 130, r.stderr
+    assert f"interrupted at simulated t = {t_stop:.3f} s" in r.stderr
+    assert "Traceback" not in r.stderr
     content = read_recording(tmp_path / "int.rrd")
     times = content["error/x"]["times"]
-    assert 0.1 < t_stop < 120 and len(times) > 100
-    assert abs(times[-1] - t_stop) < 0.01  # rows up to the interruption, no further
+    # rows 0 .. t_stop - dt, one per control step: up to the interruption, no further
+    assert len(times) == round(t_stop / dt)
+    assert times[0] == 0.0 and times[-1] == pytest.approx(t_stop - dt, abs=1e-9)
     assert "metrics" in content
 
 
