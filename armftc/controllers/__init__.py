@@ -26,7 +26,7 @@ CONTROLLERS = {"armftc": ARMFTC, "known": KnownParameterFTC, "rise": RISE}
 
 def load_object(spec: str):
     """Import ``module:attr`` or ``path/to/file.py:attr``; ValueError if it cannot."""
-    module_name, sep, attr = spec.partition(":")
+    module_name, sep, attr = spec.rpartition(":")  # a path may hold a ":" (drive letter)
     if not sep or not module_name or not attr:
         raise ValueError(f"expected 'module:Class' or 'file.py:Class', got {spec!r}")
     try:
