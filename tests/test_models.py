@@ -127,6 +127,70 @@ def test_malformed_model_raises_value_error_naming_the_file(tmp_path):
     assert "\n" not in str(info.value)
 
 
+def test_malformed_model_error_carries_mujocos_reason(tmp_path):
+    """The one-line error is the first line of MuJoCo's own report, not a generic text."""
+    bad = tmp_path / "broken.xml"
+    bad.write_text("<mujoco><worldbody><body name='auv'></worldbody></mujoco>")
+    try:
+        mujoco.MjModel.from_xml_path(str(bad))
+    except ValueError as exc:
+        reason = str(exc).strip().splitlines()[0]
+    with pytest.raises(ValueError) as info:
+        MujocoPlant(model_path=bad)
+    assert str(info.value) == f"could not load MJCF model {bad.resolve()}: {reason}"
+
+
+# The vehicle body with the right joints, plus one more moving body elsewhere (nv grows).
+_EXTRA_BODY = "<body name='float' pos='3 0 0'><joint type='slide' axis='1 0 0'/><geom size='0.1'/></body>"
+_JOINTS = {
+    6: "<freejoint/>",
+    4: ("<joint type='slide' axis='1 0 0'/><joint type='slide' axis='0 1 0'/>"
+        "<joint type='slide' axis='0 0 1'/><joint type='hinge' axis='0 0 1'/>"),
+}
+
+
+@pytest.mark.parametrize("dof, want", [(6, "one free joint"),
+                                       (4, "x, y, z slide joints followed by a yaw hinge")])
+def test_model_with_the_right_joints_but_extra_dofs_is_rejected(tmp_path, dof, want):
+    """Both the vehicle's joint types and the model's nv are required: another moving body
+    (nv = 7 or 5) would make the added-mass Jacobians the wrong size."""
+    good = _write(tmp_path / "good.xml", _JOINTS[dof])
+    assert MujocoPlant(dof=dof, model_path=good).model.nv == dof
+    extra = _write(tmp_path / "extra.xml", _JOINTS[dof], _EXTRA_BODY)
+    with pytest.raises(ValueError, match=f"must have {want} \\(dof={dof}\\).*nv={dof + 1}"):
+        MujocoPlant(dof=dof, model_path=extra)
+    # the other dof's joints are refused with the same message
+    other = _write(tmp_path / "other.xml", _JOINTS[4 if dof == 6 else 6])
+    with pytest.raises(ValueError, match=f"must have {want}"):
+        MujocoPlant(dof=dof, model_path=other)
+
+
+@pytest.mark.parametrize("dof", [6, 4])
+def test_body_without_inertial_gets_the_cg_offset(tmp_path, dof):
+    """A user model whose vehicle body has no <inertial> (inertia from its geom) is compiled
+    as a "simple" body by MuJoCo; the plant must still put the CG where AUVParams says: the
+    first step from rest is nu_dot = (M_RB + M_A)^-1 [F, 0] with the CG coupling of surge
+    into pitch (Fossen eq. 3.44), exactly as with the shipped model."""
+    path = _write(tmp_path / "bare.xml", _JOINTS[dof])
+    assert mujoco.MjModel.from_xml_path(str(path)).body("auv").simple[0]   # the case at hand
+    p = AUVParams()
+    bare = MujocoPlant(p, dof=dof, model_path=path)
+    shipped = MujocoPlant(p, dof=dof)
+    for plant in (bare, shipped):
+        plant.step(np.array([100.0, 0.0, 0.0, 0.0]))
+    np.testing.assert_array_equal(bare.nu6, shipped.nu6)
+    if dof == 6:
+        expected = np.linalg.solve(p.mass_matrix, [100.0, 0, 0, 0, 0, 0])
+        assert expected[4] != 0.0                                      # pitch couples in
+        np.testing.assert_allclose(bare.nu6 / bare.dt, expected, rtol=1e-9, atol=1e-6)
+
+
+def _write(path, joints, more=""):
+    path.write_text(f"<mujoco><worldbody><body name='auv'>{joints}<geom size='0.1'/>"
+                    f"</body>{more}</worldbody></mujoco>")
+    return path
+
+
 def test_model_without_the_vehicle_body_raises(tmp_path):
     other = tmp_path / "other.xml"
     other.write_text("<mujoco><worldbody><body name='x'><freejoint/>"

@@ -50,9 +50,15 @@ BODY = "auv"
 _TWO_PI = 2.0 * math.pi
 
 
-def _load_model(path: Path) -> mujoco.MjModel:
+def _load_model(path: Path, *, not_simple: str | None = None) -> mujoco.MjModel:
+    """Compile ``path``; with ``not_simple``, through MjSpec with that body's "simple" flag
+    off, so that an inertial frame moved off the body frame after compiling stays valid."""
     try:
-        return mujoco.MjModel.from_xml_path(str(path))
+        if not_simple is None:
+            return mujoco.MjModel.from_xml_path(str(path))
+        spec = mujoco.MjSpec.from_file(str(path))
+        spec.body(not_simple).simple = 0
+        return spec.compile()
     except Exception as exc:  # mujoco raises ValueError with a multi-line XML report
         first = str(exc).strip().splitlines()
         reason = first[0] if first else type(exc).__name__
@@ -95,6 +101,12 @@ class MujocoPlant(Plant):
         if self._body < 0:
             raise ValueError(f"model {self.model_file} has no body named {BODY!r}")
         self._check_joints(model)
+        if model.body_simple[self._body]:
+            # A body whose inertia the compiler took at the body frame (no <inertial>, e.g.
+            # from its geoms) is compiled "simple": M's structure assumes that frame, and the
+            # CG written below would break it (MuJoCo stops with a FatalError, or couples
+            # nothing). Compile again with the flag off.
+            model = _load_model(self.model_file, not_simple=BODY)
 
         p = self.params
         b = self._body
