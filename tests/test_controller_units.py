@@ -792,16 +792,11 @@ def test_user_controller_rejections(user_module):
     stem, path = user_module
     with pytest.raises(ValueError, match="gains"):
         make_controller(f"{path}:Bare", gains={"kp": 1.0})
-    with pytest.raises(ValueError, match="did not build"):
-        make_controller(f"{path}:NoReset")
-    with pytest.raises(ValueError, match="did not build"):
-        make_controller(f"{path}:make_no_reset")
-    with pytest.raises(ValueError, match="did not build"):
-        make_controller(f"{path}:NotCallable")
-    with pytest.raises(ValueError, match="not callable"):
-        make_controller(f"{path}:NUMBER")
-    with pytest.raises(ValueError, match="no attribute"):
-        make_controller(f"{path}:Missing")
+    for attr, match in [("NoReset", "did not build"), ("make_no_reset", "did not build"),
+                        ("NotCallable", "did not build"), ("NUMBER", "not callable"),
+                        ("Missing", "no attribute")]:
+        with pytest.raises(ValueError, match=match):
+            make_controller(f"{path}:{attr}")
     with pytest.raises(ValueError, match="not found"):
         load_object(f"{path.with_name('absent.py')}:Bare")
 
