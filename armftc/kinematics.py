@@ -45,6 +45,7 @@ def J_dot(psi, r) -> np.ndarray:
 
 def body_to_world(psi, q) -> np.ndarray:
     """eta_dot = J(psi) q for q of shape (..., 4); cheaper than forming J."""
+    psi = np.asarray(psi, dtype=float)
     q = np.asarray(q, dtype=float)
     c, s = np.cos(psi), np.sin(psi)
     out = np.empty(np.broadcast_shapes(np.shape(psi) + (4,), q.shape))
@@ -57,6 +58,7 @@ def body_to_world(psi, q) -> np.ndarray:
 
 def world_to_body(psi, v) -> np.ndarray:
     """q = J(psi)^-1 v for v of shape (..., 4) (velocities, forces or accelerations)."""
+    psi = np.asarray(psi, dtype=float)
     v = np.asarray(v, dtype=float)
     c, s = np.cos(psi), np.sin(psi)
     out = np.empty(np.broadcast_shapes(np.shape(psi) + (4,), v.shape))

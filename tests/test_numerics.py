@@ -704,3 +704,19 @@ def test_replace_params_reaches_the_plant():
     plant.reset()
     plant.step((31.0, 0.0, 0.0, 0.0))
     assert plant.nu[0] / plant.dt == pytest.approx(1.0, rel=1e-3)   # drag of order h
+
+
+def test_kinematics_compute_in_double_precision_for_single_precision_input():
+    """float32 angles and vectors (from a sensor driver, say) give the same bits as their
+    float64 values: the trigonometry and products run in double precision."""
+    from armftc.kinematics import J, J_dot, body_to_world, world_to_body
+
+    rng = np.random.default_rng(32)
+    psi32 = rng.uniform(-4, 4, 7).astype(np.float32)
+    r32 = rng.normal(size=7).astype(np.float32)
+    v32 = rng.normal(size=(7, 4)).astype(np.float32)
+    psi, r, v = psi32.astype(float), r32.astype(float), v32.astype(float)
+    np.testing.assert_array_equal(J(psi32), J(psi))
+    np.testing.assert_array_equal(J_dot(psi32, r32), J_dot(psi, r))
+    np.testing.assert_array_equal(body_to_world(psi32, v32), body_to_world(psi, v))
+    np.testing.assert_array_equal(world_to_body(psi32, v32), world_to_body(psi, v))
