@@ -150,7 +150,8 @@ _JOINTS = {
 
 
 @pytest.mark.parametrize("dof, want", [(6, "one free joint"),
-                                       (4, "x, y, z slide joints followed by a yaw hinge")])
+                                       (4, "x, y, z slide joints followed by a yaw hinge "
+                                           "through the body origin")])
 def test_model_with_the_right_joints_but_extra_dofs_is_rejected(tmp_path, dof, want):
     """Both the vehicle's joint types and the model's nv are required: another moving body
     (nv = 7 or 5) would make the added-mass Jacobians the wrong size."""
@@ -183,6 +184,21 @@ def test_body_without_inertial_gets_the_cg_offset(tmp_path, dof):
         expected = np.linalg.solve(p.mass_matrix, [100.0, 0, 0, 0, 0, 0])
         assert expected[4] != 0.0                                      # pitch couples in
         np.testing.assert_allclose(bare.nu6 / bare.dt, expected, rtol=1e-9, atol=1e-6)
+
+
+@pytest.mark.parametrize("joints", [
+    # hinge off the body origin: yaw would swing the origin around, not turn it in place
+    _JOINTS[4].replace("type='hinge' axis='0 0 1'", "type='hinge' axis='0 0 1' pos='0.2 0 0'"),
+    # slides in another order: q would not be [u, v, w, r]
+    _JOINTS[4].replace("axis='1 0 0'", "axis='9 9 9'").replace("axis='0 1 0'", "axis='1 0 0'")
+    .replace("axis='9 9 9'", "axis='0 1 0'"),
+    # a roll hinge instead of yaw
+    _JOINTS[4].replace("type='hinge' axis='0 0 1'", "type='hinge' axis='1 0 0'"),
+], ids=["hinge-off-origin", "slides-swapped", "roll-hinge"])
+def test_4dof_model_needs_world_slides_and_a_yaw_hinge_through_the_origin(tmp_path, joints):
+    path = _write(tmp_path / "wrong.xml", joints)
+    with pytest.raises(ValueError, match="yaw hinge through the body origin"):
+        MujocoPlant(dof=4, model_path=path)
 
 
 def _write(path, joints, more=""):

@@ -49,6 +49,9 @@ BODY = "auv"
 
 _TWO_PI = 2.0 * math.pi
 
+#: Joint axes of the 4-DOF model: slides along x, y, z, then the yaw hinge about z.
+_SLIDES_AND_YAW = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 1.0]])
+
 
 def _load_model(path: Path, *, not_simple: str | None = None) -> mujoco.MjModel:
     """Compile ``path``; with ``not_simple``, through MjSpec with that body's "simple" flag
@@ -149,7 +152,13 @@ class MujocoPlant(Plant):
             want = "one free joint"
         else:
             ok = (types == [jt.mjJNT_SLIDE] * 3 + [jt.mjJNT_HINGE] and model.nv == 4)
-            want = "x, y, z slide joints followed by a yaw hinge"
+            if ok:
+                # q = [u, v, w, r] of the 4-DOF model needs world-axis slides and a vertical
+                # hinge through the body origin (so the Jacobians' rate term vanishes too)
+                j = model.body_jntadr[self._body]
+                ok = (np.allclose(model.jnt_axis[j:j + 4], _SLIDES_AND_YAW)
+                      and np.allclose(model.jnt_pos[j + 3], 0.0))
+            want = "x, y, z slide joints followed by a yaw hinge through the body origin"
         if not ok:
             raise ValueError(f"model {self.model_file}: body {BODY!r} must have {want} "
                              f"(dof={self.dof}); found joint types {types}, nv={model.nv}")
