@@ -20,7 +20,8 @@ from pathlib import Path
 
 ROOT = Path.cwd()  # the repository root, where `mutmut run` was run
 EQUIVALENTS = ROOT / "docs" / "mutation-equivalents.md"
-KILLED = {"killed", "timeout", "caught by type check"}
+# a mutant that crashes the interpreter (segfault) is one the suite noticed
+KILLED = {"killed", "timeout", "caught by type check", "segfault"}
 
 
 def module_of(mutant: str) -> str:
