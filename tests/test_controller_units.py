@@ -25,6 +25,7 @@ from armftc.controllers import (ARMFTC, CONTROLLERS, RISE, ARMFTCGains, Controll
 from armftc.params import AUVParams
 from armftc.references import ReferenceSample
 from armftc.regressor import known_phi
+from paper_regressor import paper_Z  # the paper's printed entries, shared with the regressor tests
 
 RTOL = 1e-10
 
@@ -62,23 +63,6 @@ def ref_from_errors(state, e, e_dot, eta_ddot_d):
     """Reference sample whose errors e = eta_d - eta, e_dot = eta_d_dot - eta_dot are given."""
     return make_ref(state.eta + np.asarray(e, float), state.eta_dot + np.asarray(e_dot, float),
                     eta_ddot_d)
-
-
-def paper_Z(psi, q, v, a):
-    """The paper's section 4 columns (x4 = psi, x5..x8 = u, v, w, r; v = eta_dot_r,
-    a = eta_ddot_r), 1-based column numbers in the comments."""
-    c, s = math.cos(psi), math.sin(psi)
-    x5, x6, x7, x8 = q
-    Z = np.zeros((4, 32))
-    Z[0, 0:12] = [a[0] * c * c, a[0] * s * s, a[1] * c * s, v[0] * x6 * c * s,      # 1-4
-                  v[0] * x8 * c * s, v[0] * c * c, v[0] * s * s, v[1] * x8 * c * c,  # 5-8
-                  v[1] * x8 * s * s, v[1] * c * s, x5 * abs(x5) * c, x6 * abs(x6) * s]  # 9-12
-    Z[1, 12:23] = [a[0] * c * s, a[1] * c * c, a[1] * s * s, v[0] * x8 * c * c,     # 13-16
-                   v[0] * x8 * s * s, v[0] * c * s, v[1] * x8 * c * s, v[1] * c * c,  # 17-20
-                   v[1] * s * s, x5 * abs(x5) * s, x6 * abs(x6) * c]                  # 21-23
-    Z[2, 23:26] = [a[2], v[2], x7 * abs(x5)]                                          # 24-26
-    Z[3, 26:32] = [a[3], v[0] * x6 * c, v[1] * x6 * s, v[3] * x5, v[3], x8 * abs(x8)]  # 27-32
-    return Z
 
 
 def projection(g, phi_hat, ns):
