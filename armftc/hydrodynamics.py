@@ -1,4 +1,4 @@
-"""Hydrodynamic loads of the 6-DOF vehicle (SPEC section 8): where the added mass lives.
+"""Hydrodynamic loads of the 6-DOF vehicle (docs/model.md section 8): where the added mass lives.
 
 About the body origin (centre of buoyancy, hydrodynamic reference point), in the body frame
 (FLU), with nu = [v, w] = [u, v, w, p, q, r]:

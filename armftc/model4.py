@@ -1,4 +1,4 @@
-"""The paper's simplified 4-DOF AUV model (surge, sway, heave, yaw), SPEC section 3.
+"""The paper's simplified 4-DOF AUV model (surge, sway, heave, yaw), docs/model.md section 3.
 
     M q_dot + C(q) q + D q + d(q) + tau_u = sat(tau)
 

@@ -5,7 +5,7 @@ Degree-of-freedom order for every 6-tuple is Fossen's: surge, sway, heave, roll,
 
 Table 1 of Wu (2022) lists hydrodynamic derivatives as magnitudes. With Fossen's signs
 (X_udot < 0, X_u < 0, ...) every entry below is the positive magnitude that *adds* to the
-inertia or *opposes* the motion. See ``SPEC.md`` section 2 and the README "Assumptions".
+inertia or *opposes* the motion. See ``docs/model.md`` section 2 and the README "Assumptions".
 """
 
 from __future__ import annotations
@@ -62,7 +62,7 @@ class AUVParams:
     # N s^2/m^2 and N m s^2/rad^2: -X_u|u|, ..., drag force = coeff * v |v|.
     cg: tuple[float, float, float] = (0.0, 0.0, -0.061)
     # m, centre of gravity in the body frame (0.061 m below the centre of buoyancy;
-    # Table 1's "z_g = 6.1 m" read as 6.1 cm, SPEC section 2).
+    # Table 1's "z_g = 6.1 m" read as 6.1 cm, docs/model.md section 2).
     buoyancy: float | None = None          # N, buoyancy force B; None = weight (neutral)
     tau_max: tuple[float, float, float, float] = (300.0, 300.0, 300.0, 300.0)
     # N, N, N, N m: symmetric saturation of the body-frame command [X, Y, Z, N].

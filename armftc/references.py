@@ -26,7 +26,8 @@ class Reference(Protocol):
 
 @dataclasses.dataclass(frozen=True)
 class Helix:
-    """The paper's helix eta_d(t) = [R sin wt, R cos wt, c t, yaw_rate t] (SPEC section 7).
+    """The paper's helix eta_d(t) = [R sin wt, R cos wt, c t, yaw_rate t] (docs/model.md
+    section 7).
 
     As printed, the yaw grows as +0.5 t while the path's tangent heading is -0.5 t: the
     vehicle turns against its path and needs sway thrust. Keep the paper's defaults to

@@ -1,4 +1,5 @@
-"""The paper's 4 x 32 regression matrix Z and the parameters phi_bar it reflects (SPEC section 4).
+"""The paper's 4 x 32 regression matrix Z and the parameters phi_bar it reflects
+(docs/model.md section 4).
 
     Z(eta, q, eta_dot_r, eta_ddot_r) phi_bar  ~=  M* eta_ddot_r + F*(q) eta_dot_r + g*(eta, q)
 

@@ -1,4 +1,4 @@
-<!-- 6-DOF AUV: a free body in the underwater scene (SPEC section 8).
+<!-- 6-DOF AUV: a free body in the underwater scene (docs/model.md section 8).
 
      The body "auv" (inertia, visual hull, sites, chase camera) is shared with auv_4dof.xml
      through auv_body.xml. qpos = [x, y, z, qw, qx, qy, qz] of the body origin (the centre

@@ -1,7 +1,7 @@
 <!-- 4-DOF AUV: the same vehicle on three world slides (x, y, z) and a yaw hinge about the
      vertical through the body origin. Roll and pitch do not exist here; the model isolates
-     the effect of freeing them (SPEC section 8). The body is shared with auv.xml through
-     auv_body.xml. qpos = [x, y, z, psi] with psi continuous (a hinge angle never wraps).
+     the effect of freeing them (docs/model.md section 8). The body is shared with auv.xml
+     through auv_body.xml. qpos = [x, y, z, psi] with psi continuous (a hinge angle never wraps).
 -->
 <mujoco model="auv_4dof">
   <include file="auv_common.xml"/>

@@ -3,7 +3,7 @@
      Included inside <body name="auv"> by auv.xml (free joint) and auv_4dof.xml (three world
      slides and a yaw hinge), so both models carry the same vehicle. Body frame: x forward,
      y port, z up (FLU); the body origin is the centre of buoyancy and the hydrodynamic
-     reference point (SPEC section 8).
+     reference point (docs/model.md section 8).
 
      The inertial values are the defaults of armftc.params.AUVParams (the single source of
      truth): armftc writes params.mass, params.inertia and params.cg into the compiled model,

@@ -3,8 +3,8 @@
      Included at the top level of auv.xml and auv_4dof.xml (an <include> inserts the children
      of this file's <mujoco> element). Physics: gravity on, no contacts (the vehicle never
      touches anything), no fluid model (density and viscosity 0: armftc applies the
-     hydrodynamics of SPEC section 8 itself, added mass included), and the semi-implicit Euler
-     integrator, the one that the mj_step1 / mj_step2 split used by
+     hydrodynamics of docs/model.md section 8 itself, added mass included), and the
+     semi-implicit Euler integrator, the one that the mj_step1 / mj_step2 split used by
      armftc.plants.mujoco.MujocoPlant supports exactly (RK4 silently falls back to Euler there).
 -->
 <mujoco>

@@ -577,7 +577,8 @@ def test_armftc_and_rise_reject_time_going_backwards():
 # ----------------------------------------------------------------- gain dataclasses
 def test_armftc_gain_defaults_are_the_papers():
     """Section 4 of the paper and the module docstring (G1 = 60 + 0.3 ||s||^-0.05,
-    G2 = 5 + 0.1 ||s||^1.9, mu = 0.01, delta = 1), SPEC's regularisations."""
+    G2 = 5 + 0.1 ||s||^1.9, mu = 0.01, delta = 1), the regularisations of docs/model.md
+    section 5."""
     g = ARMFTCGains()
     assert (g.alpha, g.beta, g.K1, g.K2, g.Fn) == (0.85, 0.85, (8.0,) * 4, (6.0,) * 4,
                                                   (0.1,) * 4)

@@ -73,8 +73,9 @@ def test_controller_reset_restarts_from_scratch():
 def test_rise_tracks_and_start_gains_are_unstable():
     tuned = _run(RISE(), 20.0, armftc.PaperDisturbance())
     assert np.linalg.norm(tuned.metrics["rms_error_tail"]) < 0.05
-    # SPEC's start gains violate the Routh condition ks + 1 > M a1 a2 / (a1 + a2) - D
-    # in sway and yaw: the linearised loop is unstable and the error grows.
+    # The start gains first proposed for RISE (docs/model.md section 6) violate the Routh
+    # condition ks + 1 > M a1 a2 / (a1 + a2) - D, most in sway and yaw: the linearised
+    # loop is unstable and the error grows.
     start = _run(RISE(gains=RISEGains(a1=2, a2=2, ks=20, b=30)), 20.0, armftc.NoDisturbance())
     assert np.abs(start.e[-2000:, 3]).max() > 10 * np.abs(tuned.e[-2000:, 3]).max()
 

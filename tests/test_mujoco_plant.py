@@ -1,5 +1,5 @@
-"""Physics of the MuJoCo plants (SPEC section 8): exact added mass, drag, restoring, energy,
-continuous yaw, and agreement of "mujoco-4dof" with the numpy SimplifiedPlant."""
+"""Physics of the MuJoCo plants (docs/model.md section 8): exact added mass, drag, restoring,
+energy, continuous yaw, and agreement of "mujoco-4dof" with the numpy SimplifiedPlant."""
 
 from __future__ import annotations
 
@@ -231,7 +231,7 @@ def test_added_mass_coriolis_does_no_work():
     rng = np.random.default_rng(3)
     for nu in rng.normal(size=(20, 6)):
         assert nu @ h.added_mass_coriolis(nu) == pytest.approx(0.0, abs=1e-12)
-        # restricted to p = q = 0 it is the 4-DOF model's added-mass part (SPEC section 3)
+        # restricted to p = q = 0 it is the 4-DOF model's added-mass part (docs/model.md section 3)
         nu4 = nu[list(DOF4)]
         full = h.added_mass_coriolis(np.array([nu4[0], nu4[1], nu4[2], 0, 0, nu4[3]]))
         rigid = np.array([-P.mass * nu4[3] * nu4[1], P.mass * nu4[3] * nu4[0], 0, 0])

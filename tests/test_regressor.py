@@ -1,4 +1,5 @@
-"""The 4 x 32 regression matrix reproduces the nominal transformed model (SPEC section 4)."""
+"""The 4 x 32 regression matrix reproduces the nominal transformed model
+(docs/model.md section 4)."""
 
 import dataclasses
 
@@ -41,7 +42,7 @@ def test_rows_1_2_4_exact_and_row_3_residual_bounded(params):
 def test_known_phi_is_derived_from_parameters():
     p = armftc.AUVParams()
     phi = known_phi(p)
-    # Spot-check the SPEC's independent derivation (1-based 1, 5, 19, 28).
+    # Spot-check the derivation of docs/model.md section 4 (1-based 1, 5, 19, 28).
     assert (phi[0], phi[4], phi[18], phi[27]) == (44, 82, -82, 41)
     heavier = known_phi(dataclasses.replace(p, mass=20.0))
     assert heavier[0] == 54 and heavier[26] == phi[26] and heavier[4] == phi[4]

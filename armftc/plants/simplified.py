@@ -1,4 +1,4 @@
-"""The paper's 4-DOF model as a plant: fixed-step RK4 on [eta, q] (SPEC section 3)."""
+"""The paper's 4-DOF model as a plant: fixed-step RK4 on [eta, q] (docs/model.md section 3)."""
 
 from __future__ import annotations
 
