@@ -1,5 +1,5 @@
 """The vehicle as a MuJoCo body: 6-DOF free body ("mujoco") or 4-DOF slides + yaw hinge
-("mujoco-4dof"), with the hydrodynamics of SPEC section 8 applied by armftc.
+("mujoco-4dof"), with the hydrodynamics of docs/model.md section 8 applied by armftc.
 
 MuJoCo integrates the rigid body (mass, inertia and CG written from
 :class:`~armftc.params.AUVParams`, weight as gravity at the CG). Everything hydrodynamic,
@@ -27,45 +27,22 @@ solve. Euler is first order: the agreement with the RK4 numpy plant is O(dt).
 
 from __future__ import annotations
 
+import copy
 import math
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
-from armftc.assets import model_path as _find_model
 from armftc.errors import SimulationDivergedError
 from armftc.hydrodynamics import AddedMassCoupling, Hydrodynamics
 from armftc.params import DOF4
 from armftc.plants.base import Plant
+from armftc.vehicle import DEFAULT_MODELS, Vehicle
 
 __all__ = ["MujocoPlant", "DEFAULT_MODELS"]
 
-#: Model file of each ``dof`` (inside ``models/``).
-DEFAULT_MODELS = {6: "auv.xml", 4: "auv_4dof.xml"}
-
-#: Name of the vehicle's body in the MJCF.
-BODY = "auv"
-
 _TWO_PI = 2.0 * math.pi
-
-#: Joint axes of the 4-DOF model: slides along x, y, z, then the yaw hinge about z.
-_SLIDES_AND_YAW = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 1.0]])
-
-
-def _load_model(path: Path, *, not_simple: str | None = None) -> mujoco.MjModel:
-    """Compile ``path``; with ``not_simple``, through MjSpec with that body's "simple" flag
-    off, so that an inertial frame moved off the body frame after compiling stays valid."""
-    try:
-        if not_simple is None:
-            return mujoco.MjModel.from_xml_path(str(path))
-        spec = mujoco.MjSpec.from_file(str(path))
-        spec.body(not_simple).simple = 0
-        return spec.compile()
-    except Exception as exc:  # mujoco raises ValueError with a multi-line XML report
-        first = str(exc).strip().splitlines()
-        reason = first[0] if first else type(exc).__name__
-        raise ValueError(f"could not load MJCF model {path}: {reason}") from None
 
 
 class MujocoPlant(Plant):
@@ -81,6 +58,9 @@ class MujocoPlant(Plant):
       model_path: MJCF file to load instead of ``models/auv.xml`` / ``models/auv_4dof.xml``;
         it needs a body named "auv" with a free joint (dof=6) or x, y, z slides and a yaw
         hinge through the body origin (dof=4).
+      vehicle: a :class:`~armftc.vehicle.Vehicle` (model and parameters) instead of
+        ``params`` and ``model_path``; the plant simulates a copy of its model, so the same
+        vehicle can be handed to the recording's hull shapes and the renderer.
 
     Read-outs besides the base class's: ``nu6`` (6,) body velocity [u, v, w, p, q, r] at the
     origin (p = q = 0 on the 4-DOF model), ``model`` / ``data`` (for renderers), and
@@ -92,38 +72,37 @@ class MujocoPlant(Plant):
     """
 
     def __init__(self, params=None, *, dt: float = 1e-3, disturbance=None, dof: int = 6,
-                 model_path: str | Path | None = None):
+                 model_path: str | Path | None = None, vehicle: Vehicle | None = None):
         if dof not in DEFAULT_MODELS:
             raise ValueError(f"dof: expected 6 (free body) or 4 (slides + yaw hinge), got {dof!r}")
-        super().__init__(params, dt=dt, disturbance=disturbance)
+        if vehicle is None:
+            vehicle = Vehicle.load(model_path, params=params, dof=dof)
+        elif not isinstance(vehicle, Vehicle):
+            raise ValueError(f"vehicle: expected an armftc.Vehicle, got {type(vehicle).__name__}")
+        elif model_path is not None or params is not None:
+            raise ValueError("give either vehicle, or model_path / params, not both: the "
+                             "vehicle already holds its model and parameters")
+        super().__init__(vehicle.params, dt=dt, disturbance=disturbance)
         self.dof = dof
         self.name = "mujoco" if dof == 6 else "mujoco-4dof"
-        self.model_file = _find_model(DEFAULT_MODELS[dof] if model_path is None else model_path)
-        model = _load_model(self.model_file)
-        self._body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, BODY)
-        if self._body < 0:
-            raise ValueError(f"model {self.model_file} has no body named {BODY!r}")
-        self._check_joints(model)
-        if model.body_simple[self._body]:
-            # A body whose inertia the compiler took at the body frame (no <inertial>, e.g.
-            # from its geoms) is compiled "simple": M's structure assumes that frame, and the
-            # CG written below would break it (MuJoCo stops with a FatalError, or couples
-            # nothing). Compile again with the flag off.
-            model = _load_model(self.model_file, not_simple=BODY)
-
-        p = self.params
-        b = self._body
-        model.body_mass[b] = p.mass
-        model.body_inertia[b] = p.inertia
-        model.body_ipos[b] = p.cg
-        model.body_iquat[b] = (1.0, 0.0, 0.0, 0.0)   # principal axes = body axes
+        self.vehicle = vehicle
+        self.model_file = vehicle.path
+        self._body = vehicle.body_id
+        want = "slides+yaw" if dof == 4 else "free"
+        if vehicle.layout != want:
+            what = ("one free joint" if dof == 6 else
+                    "x, y, z slide joints followed by a yaw hinge through the body origin")
+            raise ValueError(f"model {self.model_file}: body {vehicle.body!r} must have {what} "
+                             f"(dof={dof}); found joint types {vehicle.joint_types()}, "
+                             f"nv={vehicle.model.nv}")
+        model = copy.copy(vehicle.model)              # the plant's own: timestep, integrator
         model.opt.timestep = self.dt
-        model.opt.gravity[:] = (0.0, 0.0, -p.gravity)
         model.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
         self.model = model
         self.data = mujoco.MjData(model)
         mujoco.mj_setConst(model, self.data)          # derived constants of the new inertia
 
+        p = self.params
         nv = model.nv
         self.hydrodynamics = Hydrodynamics(p)
         self._coupling = AddedMassCoupling(p.added_mass, nv)
@@ -142,26 +121,6 @@ class MujocoPlant(Plant):
         self._vel_world = np.zeros(3)
         self._yaw = 0.0
         self.reset()
-
-    def _check_joints(self, model: mujoco.MjModel) -> None:
-        jt = mujoco.mjtJoint
-        types = [int(model.jnt_type[j]) for j in range(model.njnt)
-                 if model.jnt_bodyid[j] == self._body]
-        if self.dof == 6:
-            ok = types == [jt.mjJNT_FREE] and model.nv == 6
-            want = "one free joint"
-        else:
-            ok = (types == [jt.mjJNT_SLIDE] * 3 + [jt.mjJNT_HINGE] and model.nv == 4)
-            if ok:
-                # q = [u, v, w, r] of the 4-DOF model needs world-axis slides and a vertical
-                # hinge through the body origin (so the Jacobians' rate term vanishes too)
-                j = model.body_jntadr[self._body]
-                ok = (np.allclose(model.jnt_axis[j:j + 4], _SLIDES_AND_YAW)
-                      and np.allclose(model.jnt_pos[j + 3], 0.0))
-            want = "x, y, z slide joints followed by a yaw hinge through the body origin"
-        if not ok:
-            raise ValueError(f"model {self.model_file}: body {BODY!r} must have {want} "
-                             f"(dof={self.dof}); found joint types {types}, nv={model.nv}")
 
     # ------------------------------------------------------------------ state
     def _nu_shapes(self):

@@ -1,0 +1,149 @@
+"""One vehicle description, built once and handed to everything that needs the vehicle.
+
+A :class:`Vehicle` is the MJCF file, its compiled model with the vehicle's parameters
+written in, the name of the vehicle's body and the :class:`~armftc.params.AUVParams`. The
+MuJoCo plant simulates a copy of its model, the Rerun logger draws the hull from its geoms
+(:func:`armftc.shapes.hull_shapes`) and the frame renderer draws its scene, so a
+``--model`` given once is what the physics, the recording and the frames all show::
+
+    vehicle = Vehicle.load("my_hull.xml")          # or Vehicle.load() for models/auv.xml
+    plant = MujocoPlant(vehicle=vehicle)
+    logger = RerunLogger(vehicle=vehicle)
+    renderer = FrameRenderer(vehicle=vehicle)
+
+Two joint layouts are understood: a free joint (the 6-DOF plant) and x, y, z slides plus a
+yaw hinge (the 4-DOF plant). :meth:`Vehicle.set_pose` places the body from a world position
+and orientation in either, which is how the renderer draws any plant's states.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from armftc.assets import model_path
+from armftc.params import AUVParams
+
+__all__ = ["Vehicle", "DEFAULT_MODELS", "BODY"]
+
+#: Model file of each plant ``dof`` (inside the package's ``models/``).
+DEFAULT_MODELS = {6: "auv.xml", 4: "auv_4dof.xml"}
+
+#: Name of the vehicle's body in the MJCF.
+BODY = "auv"
+
+_FREE, _SLIDES_AND_YAW = "free", "slides+yaw"
+
+
+def _compile(path: Path, *, not_simple: str | None = None) -> mujoco.MjModel:
+    """Compile ``path``; with ``not_simple``, through MjSpec with that body's "simple" flag
+    off, so that an inertial frame moved off the body frame after compiling stays valid."""
+    try:
+        if not_simple is None:
+            return mujoco.MjModel.from_xml_path(str(path))
+        spec = mujoco.MjSpec.from_file(str(path))
+        spec.body(not_simple).simple = 0
+        return spec.compile()
+    except Exception as exc:  # mujoco raises ValueError with a multi-line XML report
+        first = str(exc).strip().splitlines()
+        reason = first[0] if first else type(exc).__name__
+        raise ValueError(f"could not load MJCF model {path}: {reason}") from None
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Vehicle:
+    """The vehicle: MJCF ``path``, compiled ``model`` (mass, inertia and CG from ``params``),
+    ``body`` name and ``params``. Build it with :meth:`load`."""
+
+    path: Path
+    model: mujoco.MjModel
+    params: AUVParams
+    body: str = BODY
+
+    @classmethod
+    def load(cls, model: str | Path | None = None, *, params: AUVParams | None = None,
+             dof: int = 6, body: str = BODY) -> "Vehicle":
+        """Compile an MJCF file and write ``params`` (default: the paper's vehicle) into it.
+
+        Args:
+          model: a bare file name of the package's models, a path on disk, or None for the
+            default of ``dof`` (``auv.xml`` for 6, ``auv_4dof.xml`` for 4).
+          params: mass, inertia and CG of the body, and gravity.
+          dof: which default model None means.
+          body: the vehicle's body in the MJCF.
+
+        Raises ValueError for a missing or malformed file, or a model without ``body``.
+        """
+        if dof not in DEFAULT_MODELS:
+            raise ValueError(f"dof: expected 6 (free body) or 4 (slides + yaw hinge), got {dof!r}")
+        params = AUVParams() if params is None else params
+        if not isinstance(params, AUVParams):
+            raise ValueError(f"params: expected AUVParams, got {type(params).__name__}")
+        path = model_path(DEFAULT_MODELS[dof] if model is None else model)
+        m = _compile(path)
+        b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body)
+        if b < 0:
+            raise ValueError(f"model {path} has no body named {body!r}")
+        if m.body_simple[b]:
+            # A body whose inertia the compiler took at the body frame (no <inertial>, e.g.
+            # from its geoms) is compiled "simple": M's structure assumes that frame, and the
+            # CG written below would break it (MuJoCo stops with a FatalError, or couples
+            # nothing). Compile again with the flag off.
+            m = _compile(path, not_simple=body)
+        m.body_mass[b] = params.mass
+        m.body_inertia[b] = params.inertia
+        m.body_ipos[b] = params.cg
+        m.body_iquat[b] = (1.0, 0.0, 0.0, 0.0)   # principal axes = body axes
+        m.opt.gravity[:] = (0.0, 0.0, -params.gravity)
+        return cls(path=path, model=m, params=params, body=body)
+
+    # ------------------------------------------------------------------ structure
+    @functools.cached_property
+    def body_id(self) -> int:
+        return int(self.model.body(self.body).id)
+
+    def joint_types(self) -> list[int]:
+        """mjtJoint types of the joints of the vehicle's body, in order."""
+        m, b = self.model, self.body_id
+        return [int(m.jnt_type[j]) for j in range(m.njnt) if m.jnt_bodyid[j] == b]
+
+    @functools.cached_property
+    def layout(self) -> str | None:
+        """"free" (one free joint), "slides+yaw" (x, y, z slides and a yaw hinge through the
+        body origin) or None (anything else)."""
+        jt = mujoco.mjtJoint
+        types, m = self.joint_types(), self.model
+        if types == [jt.mjJNT_FREE] and m.nv == 6:
+            return _FREE
+        if types == [jt.mjJNT_SLIDE] * 3 + [jt.mjJNT_HINGE] and m.nv == 4:
+            # q = [u, v, w, r] of the 4-DOF model needs world-axis slides and a vertical
+            # hinge through the body origin (so the Jacobians' rate term vanishes too)
+            j = m.body_jntadr[self.body_id]
+            axes = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 1.0]])
+            if np.allclose(m.jnt_axis[j:j + 4], axes) and np.allclose(m.jnt_pos[j + 3], 0.0):
+                return _SLIDES_AND_YAW
+        return None
+
+    def set_pose(self, data: mujoco.MjData, position, quat) -> None:
+        """Write world ``position`` (3,) and orientation ``quat`` [w, x, y, z] into
+        ``data.qpos`` (a slides + yaw model keeps only the yaw of ``quat``)."""
+        m = self.model
+        a = int(m.jnt_qposadr[m.body_jntadr[self.body_id]])
+        if self.layout == _FREE:
+            data.qpos[a:a + 3] = position
+            data.qpos[a + 3:a + 7] = quat
+        elif self.layout == _SLIDES_AND_YAW:
+            w, x, y, z = (float(v) for v in quat)
+            data.qpos[a:a + 3] = position
+            data.qpos[a + 3] = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        else:
+            raise ValueError(f"model {self.path}: body {self.body!r} needs a free joint, or x, "
+                             f"y, z slides and a yaw hinge, to be placed from a pose")
+
+    def __repr__(self) -> str:
+        return f"Vehicle({str(self.path)!r}, body={self.body!r}, layout={self.layout!r})"
