@@ -11,29 +11,32 @@ Entity paths (the constants below; values per row unless marked static):
 
   world                      static z-up view coordinates
   world/vehicle              Transform3D: position and orientation of the body origin
-  world/vehicle/hull/*       static: shapes built from the MJCF geoms of body "auv"
+  world/vehicle/hull/*       static: shapes built from the vehicle's MJCF geoms
+                             (:func:`armftc.shapes.hull_shapes`)
   world/path/desired         static line strip of the reference path
   world/path/actual          line strip of the path flown so far (every ``trail_period`` s)
   error/{x,y,z,psi}          eta_d - eta, m and rad
-  s_norm                     ||s|| of the controller (when it has ``s``)
+  s_norm                     ||s|| of the controller (when its telemetry has ``s``)
   thrust/{X,Y,Z,N}           [commanded, applied] body-frame force/moment, N and N m
   thrust/{X,Y,Z,N}/limit     [+tau_max, -tau_max], two rows spanning the run
-  phi_hat                    the 32 learned parameters (when the controller has them)
+  controller/<key>           every key of the controller's ``telemetry()`` (ARM-FTC:
+                             s, phi_hat, integral; RISE: s, integral), one series per
+                             component, named <key>[i]
   attitude                   [roll, pitch], rad
   disturbance                body-frame [X, Y, Z, N] of the disturbance
   metrics                    TextDocument (markdown) written at the end
   error_message              TextDocument, only when the run failed
-  camera/chase               frames of :class:`armftc.rendering.FrameRenderer`
+  camera/chase               H.264 VideoStream of :class:`armftc.rendering.FrameRenderer`
 
 Typical use (the Rerun example pattern)::
 
     parser = argparse.ArgumentParser(); rr.script_add_args(parser)
     parser.set_defaults(save="helix.rrd")          # a file unless --serve / --connect
     args = parser.parse_args()
-    rec = rr.script_setup(args, "armftc_helix",
-                          default_blueprint=make_blueprint(has_phi=True, has_video=True))
+    rec = rr.script_setup(args, "armftc_helix", default_blueprint=make_blueprint(
+        telemetry=controller_telemetry(controller), has_video=True))
     try:
-        simulate(..., observers=[RerunLogger(rec)])
+        simulate(..., observers=[RerunLogger(vehicle=vehicle)], recording=rec)
     finally:
         rr.script_teardown(args)
 
@@ -49,13 +52,12 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from armftc.assets import MODELS_DIR
 from armftc.metrics import AXES, format_table
 
 __all__ = ["RerunLogger", "make_blueprint", "open_recording", "metrics_markdown",
-           "read_recording", "hull_shapes",
-           "TIMELINE", "VEHICLE", "DESIRED_PATH", "ACTUAL_PATH", "ERROR", "S_NORM", "THRUST",
-           "PHI_HAT", "ATTITUDE", "DISTURBANCE", "METRICS", "ERROR_MESSAGE", "CAMERA"]
+           "read_recording", "read_video_stream", "TIMELINE", "VEHICLE", "DESIRED_PATH", "ACTUAL_PATH", "ERROR",
+           "S_NORM", "THRUST", "CONTROLLER", "ATTITUDE", "DISTURBANCE", "METRICS",
+           "ERROR_MESSAGE", "CAMERA"]
 
 TIMELINE = "sim_time"
 WORLD = "world"
@@ -66,7 +68,7 @@ ACTUAL_PATH = "world/path/actual"
 ERROR = "error"                  # error/x, error/y, error/z, error/psi
 S_NORM = "s_norm"
 THRUST = "thrust"                # thrust/X ... thrust/N and thrust/<axis>/limit
-PHI_HAT = "phi_hat"
+CONTROLLER = "controller"      # controller/<telemetry key>
 ATTITUDE = "attitude"
 DISTURBANCE = "disturbance"
 METRICS = "metrics"
@@ -81,25 +83,27 @@ _LIMIT_COLOR = (150, 150, 150)
 
 
 # ----------------------------------------------------------------------------- blueprint
-def make_blueprint(*, has_phi: bool = True, has_video: bool = False,
-                   has_s: bool = True) -> rrb.Blueprint:
-    """The default layout: 3-D scene, camera and metrics on the left; error, ||s||, thrust,
-    learned parameters, attitude and disturbance on the right."""
+def make_blueprint(*, telemetry=(), has_video: bool = False) -> rrb.Blueprint:
+    """The default layout: 3-D scene, camera and metrics on the left; tracking error, ||s||,
+    thrust, the controller's telemetry (one tab per key of ``telemetry``, a dict or a
+    sequence of key names), attitude and disturbance on the right."""
+    keys = list(telemetry)
     left: list = [rrb.Spatial3DView(origin=WORLD, name="scene")]
     if has_video:
         left.append(rrb.Spatial2DView(origin=CAMERA, name="chase camera"))
     left.append(rrb.TextDocumentView(origin=METRICS, name="metrics"))
 
-    error = rrb.TimeSeriesView(origin=ERROR, name="tracking error [m, rad]")
-    top = [error]
-    if has_s:
+    top = [rrb.TimeSeriesView(origin=ERROR, name="tracking error [m, rad]")]
+    if "s" in keys:
         top.append(rrb.TimeSeriesView(origin=S_NORM, name="||s||"))
     thrust = rrb.Tabs(*[rrb.TimeSeriesView(origin=f"{THRUST}/{a}", name=f"thrust {a}")
                         for a in THRUST_AXES], name="thrust")
     bottom: list = [thrust]
-    if has_phi:
-        bottom.append(rrb.TimeSeriesView(origin=PHI_HAT, name="phi_hat",
-                                         plot_legend=rrb.PlotLegend(visible=False)))
+    if keys:  # phi_hat has 32 series: no legend
+        bottom.append(rrb.Tabs(*[rrb.TimeSeriesView(
+            origin=f"{CONTROLLER}/{k}", name=k,
+            plot_legend=rrb.PlotLegend(visible=k != "phi_hat")) for k in keys],
+            name="controller"))
     bottom.append(rrb.Tabs(rrb.TimeSeriesView(origin=ATTITUDE, name="roll, pitch [rad]"),
                            rrb.TimeSeriesView(origin=DISTURBANCE, name="disturbance"),
                            name="attitude / disturbance"))
@@ -165,111 +169,21 @@ def read_recording(path: str | Path) -> dict[str, dict]:
     return out
 
 
-# ----------------------------------------------------------------------------- hull shapes
-def _rgb(rgba) -> tuple[int, int, int, int]:
-    return tuple(int(round(255 * float(np.clip(c, 0, 1)))) for c in rgba)
+def read_video_stream(path: str | Path, entity: str = CAMERA) -> tuple[np.ndarray, list[bytes]]:
+    """The H.264 samples of a ``VideoStream`` entity in a ``.rrd`` file and their sim_time
+    values (s), in time order (decode them with :func:`armftc.video.decode_samples`)."""
+    import pyarrow as pa
 
-
-def _xyzw(wxyz) -> np.ndarray:
-    return np.array([wxyz[1], wxyz[2], wxyz[3], wxyz[0]], dtype=float)
-
-
-def _rotate(wxyz, v) -> np.ndarray:
-    w, x, y, z = wxyz
-    q = np.array([x, y, z])
-    v = np.asarray(v, dtype=float)
-    return v + 2.0 * np.cross(q, np.cross(q, v) + w * v)
-
-
-def _default_hull() -> list[tuple[str, object]]:
-    """A torpedo-like stand-in (ellipsoid hull, four fins) when no MJCF model is found."""
-    return [
-        ("body", rr.Ellipsoids3D(half_sizes=[[0.8, 0.2, 0.2]], colors=[(240, 180, 40)],
-                                 fill_mode="solid")),
-        ("fins", rr.Boxes3D(centers=[[-0.65, 0, 0.22], [-0.65, 0, -0.22], [-0.65, 0.22, 0],
-                                     [-0.65, -0.22, 0]],
-                            half_sizes=[[0.1, 0.01, 0.08], [0.1, 0.01, 0.08],
-                                        [0.1, 0.08, 0.01], [0.1, 0.08, 0.01]],
-                            colors=[(60, 60, 60)], fill_mode="solid")),
-    ]
-
-
-def hull_shapes(model_file: str | Path | None = "auv.xml", *,
-                body: str = "auv") -> list[tuple[str, object]]:
-    """Rerun archetypes, in the body frame of ``body``, for the visible geoms of that body
-    and its descendants in an MJCF file (the default stand-in when the file does not exist
-    or is None). Returns (name, archetype) pairs to log statically under the hull entity."""
-    if model_file is None:
-        return _default_hull()
-    p = Path(model_file)
-    if not p.is_absolute() and not p.exists():
-        p = MODELS_DIR / p
-    if not p.is_file():
-        return _default_hull()
-    import mujoco  # here, so that importing this module does not bind MuJoCo's GL backend
-
-    m = mujoco.MjModel.from_xml_path(str(p))
-    d = mujoco.MjData(m)
-    mujoco.mj_kinematics(m, d)
-    try:
-        root = m.body(body).id
-    except KeyError:
-        raise ValueError(f"{p}: no body named {body!r} to draw the vehicle from") from None
-    # world pose of the root body, to express geoms in its frame
-    r_pos, r_mat = d.xpos[root].copy(), d.xmat[root].reshape(3, 3).copy()
-
-    def in_root(i):
-        pos = r_mat.T @ (d.geom_xpos[i] - r_pos)
-        mat = r_mat.T @ d.geom_xmat[i].reshape(3, 3)
-        q = np.empty(4)
-        mujoco.mju_mat2Quat(q, mat.ravel())
-        return pos, q
-
-    def descends(b):
-        while b != 0:
-            if b == root:
-                return True
-            b = m.body_parentid[b]
-        return root == 0
-
-    out: list[tuple[str, object]] = []
-    G = mujoco.mjtGeom
-    for i in range(m.ngeom):
-        if not descends(m.geom_bodyid[i]) or m.geom_group[i] >= 3 or m.geom_rgba[i][3] <= 0:
+    rows = []
+    for ch in read_recording(path).get(entity.lstrip("/"), {"chunks": []})["chunks"]:
+        batch = ch.to_record_batch()
+        if ch.is_static or "VideoStream:sample" not in batch.schema.names:
             continue
-        name = m.geom(i).name or f"geom{i}"
-        pos, q = in_root(i)
-        size, color = m.geom_size[i], [_rgb(m.geom_rgba[i])]
-        t = m.geom_type[i]
-        if t == G.mjGEOM_SPHERE:
-            arch = rr.Ellipsoids3D(centers=[pos], radii=[size[0]], colors=color,
-                                   fill_mode="solid")
-        elif t == G.mjGEOM_ELLIPSOID:
-            arch = rr.Ellipsoids3D(centers=[pos], half_sizes=[size[:3]], quaternions=[_xyzw(q)],
-                                   colors=color, fill_mode="solid")
-        elif t == G.mjGEOM_BOX:
-            arch = rr.Boxes3D(centers=[pos], half_sizes=[size[:3]], quaternions=[_xyzw(q)],
-                              colors=color, fill_mode="solid")
-        elif t == G.mjGEOM_CAPSULE:  # Rerun: from the origin to length along +z
-            start = pos - _rotate(q, [0.0, 0.0, size[1]])
-            arch = rr.Capsules3D(translations=[start], lengths=[2 * size[1]], radii=[size[0]],
-                                 quaternions=[_xyzw(q)], colors=color)
-        elif t == G.mjGEOM_CYLINDER:
-            arch = rr.Cylinders3D(centers=[pos], lengths=[2 * size[1]], radii=[size[0]],
-                                  quaternions=[_xyzw(q)], colors=color, fill_mode="solid")
-        elif t == G.mjGEOM_MESH:
-            mid = m.geom_dataid[i]
-            v0, nv = m.mesh_vertadr[mid], m.mesh_vertnum[mid]
-            f0, nf = m.mesh_faceadr[mid], m.mesh_facenum[mid]
-            mat = np.empty(9)
-            mujoco.mju_quat2Mat(mat, q)
-            verts = m.mesh_vert[v0:v0 + nv] @ mat.reshape(3, 3).T + pos
-            arch = rr.Mesh3D(vertex_positions=verts, triangle_indices=m.mesh_face[f0:f0 + nf],
-                             albedo_factor=color[0])
-        else:
-            continue
-        out.append((name, arch))
-    return out or _default_hull()
+        times = batch.column(TIMELINE).cast(pa.int64()).to_pylist()
+        samples = batch.column("VideoStream:sample").to_pylist()
+        rows += [(t * 1e-9, bytes(s[0])) for t, s in zip(times, samples)]
+    rows.sort(key=lambda r: r[0])
+    return np.array([t for t, _ in rows]), [s for _, s in rows]
 
 
 # ----------------------------------------------------------------------------- metrics text
@@ -306,25 +220,21 @@ def metrics_markdown(metrics: dict, error: str | None = None) -> str:
 
 # ----------------------------------------------------------------------------- the observer
 class RerunLogger:
-    """Observer that writes a run into a Rerun recording (see the module docstring).
+    """Observer that writes a run into the Rerun recording handed to ``on_start`` (see the
+    module docstring; None there means the global recording).
 
     Args:
-      recording: the stream to write to (``rr.script_setup`` or :func:`open_recording`);
-        None uses the global recording.
       decimation: log every ``decimation``-th control row (rows 0, d, 2d, ...).
       chunk_rows: control rows per ``send_columns`` batch.
-      model: MJCF file whose body "auv" gives the hull shapes (None: a simple stand-in).
+      vehicle: the :class:`~armftc.vehicle.Vehicle` whose geoms give the hull shapes
+        (default: ``Vehicle.load()``, the package's ``auv.xml``).
       trail_period: simulated seconds between updates of the flown path line.
       reference: optional ``reference(t)``; when given, the full desired path is logged at
         the start (else at the end, from the rows).
     """
 
-    def __init__(self, recording: rr.RecordingStream | None = None, *, decimation: int = 1,
-                 chunk_rows: int = 1000, model: str | Path | None = "auv.xml",
+    def __init__(self, *, decimation: int = 1, chunk_rows: int = 1000, vehicle=None,
                  trail_period: float = 0.2, reference=None):
-        if recording is not None and not isinstance(recording, rr.RecordingStream):
-            raise ValueError(f"recording: expected a rerun.RecordingStream or None, got "
-                             f"{type(recording).__name__}")
         for name, v in (("decimation", decimation), ("chunk_rows", chunk_rows)):
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
                 raise ValueError(f"{name}: expected an integer >= 1, got {v!r}")
@@ -332,16 +242,19 @@ class RerunLogger:
             raise ValueError(f"trail_period: expected seconds > 0, got {trail_period!r}")
         if reference is not None and not callable(reference):
             raise ValueError("reference: expected a callable reference(t) -> ReferenceSample")
-        self.recording = recording
+        from armftc.shapes import hull_shapes  # imports mujoco: only when a logger is made
+        from armftc.vehicle import Vehicle
+
+        self.recording: rr.RecordingStream | None = None
         self.decimation = int(decimation)
         self.chunk_rows = int(chunk_rows)
         self.trail_period = float(trail_period)
         self.reference = reference
-        self._hull = hull_shapes(model)  # validated now, before a run opens anything
+        self.vehicle = Vehicle.load() if vehicle is None else vehicle
+        self._hull = hull_shapes(self.vehicle)  # validated now, before a run opens anything
         self._sent = 0          # next row index (a multiple of decimation) not yet sent
         self._pending = 0       # rows filled since the last send
         self._trail_next = 0.0  # simulated time of the next flown-path update
-        self._has_s = False
         self.rows_sent = 0
 
     # ------------------------------------------------------------------ helpers
@@ -356,11 +269,14 @@ class RerunLogger:
                         **self._rec())
 
     # ------------------------------------------------------------------ observer
-    def on_start(self, plant, controller, result) -> None:
+    def on_start(self, plant, controller, result, recording=None) -> None:
+        if recording is not None and not isinstance(recording, rr.RecordingStream):
+            raise ValueError(f"recording: expected a rerun.RecordingStream or None, got "
+                             f"{type(recording).__name__}")
+        self.recording = recording
         self._sent = 0
         self._pending = 0
         self.rows_sent = 0
-        self._has_s = getattr(controller, "s", None) is not None
         t0 = float(plant.t)
         self._t0 = t0
         self._trail_next = t0
@@ -372,8 +288,12 @@ class RerunLogger:
         # series styles
         for a in AXES:
             self._log(f"{ERROR}/{a}", rr.SeriesLines(names=[f"e_{a}"]), static=True)
-        if self._has_s:
+        if "s" in result.telemetry:
             self._log(S_NORM, rr.SeriesLines(names=["||s||"]), static=True)
+        for key, series in result.telemetry.items():
+            width = int(np.prod(series.shape[1:]))
+            names = [key] if series.ndim == 1 else [f"{key}[{j}]" for j in range(width)]
+            self._log(f"{CONTROLLER}/{key}", rr.SeriesLines(names=names), static=True)
         lim = np.asarray(result.tau_max, dtype=float)
         t_span = np.array([t0, t0 + float(result.duration)])
         for i, a in enumerate(THRUST_AXES):
@@ -385,9 +305,6 @@ class RerunLogger:
                       static=True)
             self._send(f"{THRUST}/{a}/limit", t_span,
                        rr.Scalars.columns(scalars=np.tile([lim[i], -lim[i]], (2, 1))))
-        if result.phi_hat is not None:
-            self._log(PHI_HAT, rr.SeriesLines(
-                names=[f"phi_hat[{j}]" for j in range(result.phi_hat.shape[1])]), static=True)
         self._log(ATTITUDE, rr.SeriesLines(names=["roll", "pitch"]), static=True)
         self._log(DISTURBANCE, rr.SeriesLines(names=list(THRUST_AXES)), static=True)
         if self.reference is not None:
@@ -424,15 +341,17 @@ class RerunLogger:
         e = result.e[idx]
         for i, a in enumerate(AXES):
             self._send(f"{ERROR}/{a}", t, rr.Scalars.columns(scalars=e[:, i]))
-        if self._has_s:
+        tel = result.telemetry
+        if "s" in tel:
             self._send(S_NORM, t, rr.Scalars.columns(
-                scalars=np.linalg.norm(result.s[idx], axis=1)))
+                scalars=np.linalg.norm(tel["s"][idx].reshape(len(t), -1), axis=1)))
+        for key, series in tel.items():
+            self._send(f"{CONTROLLER}/{key}", t, rr.Scalars.columns(
+                scalars=series[idx].reshape(len(t), -1)))
         tc, ta = result.tau_cmd[idx], result.tau_applied[idx]
         for i, a in enumerate(THRUST_AXES):
             self._send(f"{THRUST}/{a}", t, rr.Scalars.columns(
                 scalars=np.stack([tc[:, i], ta[:, i]], axis=1)))
-        if result.phi_hat is not None:
-            self._send(PHI_HAT, t, rr.Scalars.columns(scalars=result.phi_hat[idx]))
         self._send(ATTITUDE, t, rr.Scalars.columns(scalars=result.rpy[idx][:, :2]))
         self._send(DISTURBANCE, t, rr.Scalars.columns(scalars=result.tau_disturbance[idx]))
 

@@ -28,9 +28,10 @@ def _blank(n_rows: int, *, n: int, control_dt: float = 0.01, dt: float = 0.002,
     return SimulationResult(
         plant="mujoco-4dof", controller="armftc", dt=dt, control_dt=control_dt,
         duration=n_rows * control_dt, t=np.full(n_rows, np.nan), eta=nan(4), eta_dot=nan(4),
-        eta_d=nan(4), eta_d_dot=nan(4), e=nan(4), s=nan(4), tau_cmd=nan(4),
+        eta_d=nan(4), eta_d_dot=nan(4), e=nan(4), tau_cmd=nan(4),
         tau_applied=nan(4), tau_disturbance=nan(4), nu=nan(4), position=nan(3), quat=nan(4),
-        rpy=nan(3), phi_hat=None, tau_max=np.array(tau_max, dtype=float), n=n, error=error)
+        rpy=nan(3), tau_max=np.array(tau_max, dtype=float), n=n, error=error,
+            telemetry={"s": nan(4)})
 
 
 # A partly filled run: 1200 rows allocated, the first N = 1000 filled (the rest stay NaN,

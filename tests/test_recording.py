@@ -11,18 +11,20 @@ import pytest
 import rerun.blueprint as rrb
 
 import armftc
-from armftc.recording import (ACTUAL_PATH, ATTITUDE, CAMERA, DESIRED_PATH, DISTURBANCE,
-                              ERROR, ERROR_MESSAGE, METRICS, PHI_HAT, S_NORM, THRUST, VEHICLE,
-                              RerunLogger, make_blueprint, open_recording, read_recording)
+from armftc.recording import (ACTUAL_PATH, ATTITUDE, CAMERA, CONTROLLER, DESIRED_PATH,
+                              DISTURBANCE, ERROR, ERROR_MESSAGE, METRICS, S_NORM, THRUST,
+                              VEHICLE, RerunLogger, make_blueprint, open_recording,
+                              read_recording)
 
 DT = 1e-3
 PER_ROW = [VEHICLE, *(f"{ERROR}/{a}" for a in ("x", "y", "z", "psi")), S_NORM,
-           *(f"{THRUST}/{a}" for a in "XYZN"), PHI_HAT, ATTITUDE, DISTURBANCE]
+           *(f"{THRUST}/{a}" for a in "XYZN"), f"{CONTROLLER}/s", f"{CONTROLLER}/phi_hat",
+           ATTITUDE, DISTURBANCE]
 
 
 class PD:
-    """World-frame PD rotated into the body frame; ``s`` and a fake ``phi_hat`` so that
-    every logged series exists. ``nan_after`` makes it diverge."""
+    """World-frame PD rotated into the body frame, with telemetry ``s`` and a fake
+    ``phi_hat`` so that every logged series exists. ``nan_after`` makes it diverge."""
 
     name = "pd"
 
@@ -34,6 +36,12 @@ class PD:
 
     def reset(self):
         self.s = np.zeros(4)
+
+    def telemetry(self):
+        out = {"s": self.s}
+        if hasattr(self, "phi_hat"):
+            out["phi_hat"] = self.phi_hat
+        return out
 
     def __call__(self, t, state, ref):
         e, ed = ref.eta - state.eta, ref.eta_dot - state.eta_dot
@@ -75,12 +83,12 @@ def _text(entity):
 
 
 def _run(path, duration, *, controller=None, observers=(), blueprint=None, **logger_kw):
-    rec = open_recording(path, blueprint=make_blueprint(has_phi=True) if blueprint is None
-                         else blueprint)
-    logger = RerunLogger(rec, **logger_kw)
+    rec = open_recording(path, blueprint=make_blueprint(telemetry=["s", "phi_hat"])
+                         if blueprint is None else blueprint)
+    logger = RerunLogger(**logger_kw)
     try:
         armftc.simulate(armftc.SimplifiedPlant(dt=DT), controller or PD(), armftc.Helix(),
-                        duration, observers=[logger, *observers])
+                        duration, observers=[logger, *observers], recording=rec)
     finally:
         rec.flush()
     return rec, logger
@@ -140,8 +148,46 @@ def test_controller_without_s_or_phi(tmp_path):
     rec, _ = _run(path, 0.1, controller=Plain())
     rec.disconnect()
     data = read_recording(path)
-    assert PHI_HAT not in data and S_NORM not in data
+    assert S_NORM not in data and not any(k.startswith(f"{CONTROLLER}/") for k in data)
     assert data[f"{ERROR}/x"]["rows"] == 100
+
+
+def _scalars(entity):
+    """(rows, components) of a Scalars entity, in time order."""
+    rows = []
+    for ch in entity["chunks"]:
+        if ch.is_static:
+            continue
+        batch = ch.to_record_batch()
+        if "Scalars:scalars" in batch.schema.names:
+            rows += batch.column("Scalars:scalars").to_pylist()
+    return np.array(rows, dtype=float)
+
+
+def test_a_new_telemetry_key_is_recorded_without_touching_runner_or_logger(tmp_path):
+    """A user controller adds a signal of its own: it reaches the result and the recording
+    under controller/<key>, with the values it had after each call."""
+
+    class Gained(PD):
+        name = "gained"
+
+        def telemetry(self):
+            return {**super().telemetry(), "gain": np.array([self.s[0], 2.0 * self.s[1]])}
+
+    path = tmp_path / "run.rrd"
+    rec, _ = _run(path, 0.2, controller=Gained(), decimation=5)
+    rec.disconnect()
+    data = read_recording(path)
+    ent = data[f"{CONTROLLER}/gain"]
+    np.testing.assert_allclose(ent["times"], np.arange(0, 200, 5) * DT, atol=1e-9)
+    got = _scalars(ent)
+    s = _scalars(data[f"{CONTROLLER}/s"])
+    assert got.shape == (40, 2)
+    np.testing.assert_allclose(got, np.stack([s[:, 0], 2.0 * s[:, 1]], axis=1))
+    names = [c for c in ent["chunks"] if c.is_static][0].to_record_batch()
+    assert names.column("SeriesLines:names").to_pylist()[0] == ["gain[0]", "gain[1]"]
+    # ||s|| is the norm of the recorded s (the series the reaching time is read from)
+    np.testing.assert_allclose(_scalars(data[S_NORM])[:, 0], np.linalg.norm(s, axis=1))
 
 
 @pytest.mark.parametrize("exc", [RuntimeError("boom"), KeyboardInterrupt()],
@@ -151,7 +197,8 @@ def test_interrupted_run_leaves_readable_recording(tmp_path, exc):
     rec = open_recording(path)
     with pytest.raises(type(exc)):
         armftc.simulate(armftc.SimplifiedPlant(dt=DT), PD(), armftc.Helix(), 1.0,
-                        observers=[RerunLogger(rec, chunk_rows=100), Bomb(250, exc)])
+                        observers=[RerunLogger(chunk_rows=100), Bomb(250, exc)],
+                        recording=rec)
     # no disconnect: the file has no footer, as after a crash, and must still read back
     data = read_recording(path)
     for ent in PER_ROW:
@@ -167,7 +214,7 @@ def test_diverged_run_leaves_rows_up_to_failure(tmp_path):
     rec = open_recording(path)
     with pytest.raises(armftc.SimulationDivergedError):
         armftc.simulate(armftc.SimplifiedPlant(dt=DT), PD(nan_after=0.3), armftc.Helix(), 1.0,
-                        observers=[RerunLogger(rec, chunk_rows=128)])
+                        observers=[RerunLogger(chunk_rows=128)], recording=rec)
     data = read_recording(path)
     # the row at t = 0.3 s issued the NaN command and was never completed
     assert data[f"{ERROR}/x"]["rows"] == 300
@@ -191,15 +238,16 @@ def test_bad_input_leaves_existing_file_alone(tmp_path):
     for kw in ({"decimation": 0}, {"chunk_rows": 2.5}, {"trail_period": -1},
                {"reference": 3}):
         with pytest.raises(ValueError):
-            RerunLogger(None, **kw)
+            RerunLogger(**kw)
     with pytest.raises(ValueError, match="RecordingStream"):
-        RerunLogger("keep.rrd")
+        armftc.simulate(armftc.SimplifiedPlant(dt=DT), PD(), armftc.Helix(), 0.01,
+                        observers=[RerunLogger()], recording="keep.rrd")
     assert good.read_bytes() == before
 
 
-@pytest.mark.parametrize("has_phi, has_video", [(True, True), (False, False)])
-def test_blueprint_is_saved_with_the_recording(tmp_path, has_phi, has_video):
-    bp = make_blueprint(has_phi=has_phi, has_video=has_video)
+@pytest.mark.parametrize("telemetry, has_video", [(["s", "phi_hat", "extra"], True), ([], False)])
+def test_blueprint_is_saved_with_the_recording(tmp_path, telemetry, has_video):
+    bp = make_blueprint(telemetry=telemetry, has_video=has_video)
     assert isinstance(bp, rrb.Blueprint)
     path = tmp_path / "run.rrd"
     rec, _ = _run(path, 0.05, blueprint=bp)
@@ -215,10 +263,11 @@ def test_blueprint_is_saved_with_the_recording(tmp_path, has_phi, has_video):
                             for c in ("class_identifier", "space_origin"))
             views.add((kind, origin))
     expected = {("3D", "world"), ("TextDocument", METRICS), ("TimeSeries", ERROR),
-                ("TimeSeries", S_NORM), ("TimeSeries", ATTITUDE), ("TimeSeries", DISTURBANCE),
-                *(("TimeSeries", f"{THRUST}/{a}") for a in "XYZN")}
-    if has_phi:
-        expected.add(("TimeSeries", PHI_HAT))
+                ("TimeSeries", ATTITUDE), ("TimeSeries", DISTURBANCE),
+                *(("TimeSeries", f"{THRUST}/{a}") for a in "XYZN"),
+                *(("TimeSeries", f"{CONTROLLER}/{k}") for k in telemetry)}
+    if "s" in telemetry:
+        expected.add(("TimeSeries", S_NORM))
     if has_video:
         expected.add(("2D", CAMERA))
     assert views == expected
@@ -229,8 +278,8 @@ def test_reference_gives_the_full_desired_path_at_start(tmp_path):
     rec = open_recording(path)
     with pytest.raises(RuntimeError):
         armftc.simulate(armftc.SimplifiedPlant(dt=DT), PD(), armftc.Helix(), 2.0,
-                        observers=[RerunLogger(rec, reference=armftc.Helix()),
-                                   Bomb(10, RuntimeError("stop"))])
+                        observers=[RerunLogger(reference=armftc.Helix()),
+                                   Bomb(10, RuntimeError("stop"))], recording=rec)
     rec.disconnect()
     strip = read_recording(path)[DESIRED_PATH]["chunks"][0].to_record_batch()
     pts = strip.column("LineStrips3D:strips").to_pylist()[0][0]
@@ -258,5 +307,7 @@ def test_progress_line(tmp_path):
                         observers=[Progress(out, interval=1e-9, force=True),
                                    Bomb(99, RuntimeError("stop"))])
     last = out.getvalue().rstrip("\n").split("\r")[-1]
-    assert last.startswith("simplified/pd: t = 0.1 / 0.2 s") and "stopped: RuntimeError" in last
+    # tqdm's last line: the label, how far the run got (0.1 of 0.2 s), and the outcome
+    assert last.startswith("simplified/pd stopped: RuntimeError:  50%")
+    assert "0.1/0.2 s" in last and "x real time" in last
     assert Progress(io.StringIO()).enabled is False  # not a terminal: silent

@@ -1,4 +1,4 @@
-"""Adaptive regression-matrix-based fixed-time control (Wu 2022, eqs. 9-19; SPEC section 5).
+"""Adaptive regression-matrix-based fixed-time control (Wu 2022 eqs. 9-19; docs/model.md section 5).
 
 With e = eta_d - eta and sig(e)^a = |e|^a sign(e):
 
@@ -48,7 +48,7 @@ def _positive4(name, value) -> tuple[float, ...]:
 
 @dataclasses.dataclass(frozen=True)
 class ARMFTCGains:
-    """Gains of ARM-FTC; defaults are the paper's section 4 values (and SPEC defaults)."""
+    """Gains of ARM-FTC; defaults are the paper's section 4 values (and docs/model.md section 5)."""
 
     alpha: float = 0.85          # exponent of the surface's sig(e)^alpha, 0 < alpha < 1
     beta: float = 0.85           # exponent of the fixed-time terms, 0 < beta < 1
@@ -141,6 +141,10 @@ class ARMFTC(Controller):
         self.phi_hat_dot = np.zeros(N_PARAMS)
         self.tau_world = np.zeros(4)
         self._e_prev = None
+
+    def telemetry(self) -> dict[str, np.ndarray]:
+        """``s`` (4,), ``phi_hat`` (32,) and ``integral`` (4,) = int e dt, after the last call."""
+        return {"s": self.s, "phi_hat": self.phi_hat, "integral": self.integral}
 
     @property
     def Z(self) -> np.ndarray:

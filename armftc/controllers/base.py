@@ -7,9 +7,12 @@ A controller is an object with ``reset()`` and ``__call__(t, state, reference) -
 * ``reference`` a :class:`~armftc.references.ReferenceSample` at ``t``,
 * ``tau`` the **body-frame** command [X, Y, Z, N] of shape (4,). The plant saturates it.
 
-Internal states are plain attributes so they can be logged and tested: ``s`` (the sliding
-variable, or the filtered error that plays its role), and where present ``phi_hat``,
-``integral``. Subclass :class:`Controller` or write any object with the same two methods.
+Internal states are plain attributes so they can be tested, and ``telemetry()`` hands the
+ones worth recording to the runner as a dict of arrays (the runner stores each key as a time
+series, the Rerun logger records it under ``controller/<key>``, and the reaching-time metric
+reads ``s``, the sliding variable or the filtered error that plays its role). Subclass
+:class:`Controller` or write any object with ``reset()`` and ``__call__``; ``telemetry()``
+is optional.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ __all__ = ["State", "Controller"]
 
 
 class State(NamedTuple):
-    """What the controller measures, through the 4-DOF lens (SPEC section 8)."""
+    """What the controller measures, through the 4-DOF lens (docs/model.md section 8)."""
 
     eta: np.ndarray      # (4,) world [x, y, z, psi], psi continuous
     eta_dot: np.ndarray  # (4,) world-frame rates
@@ -57,6 +60,11 @@ class Controller(abc.ABC):
                                  f"({self._t_prev} -> {t}); call reset() between runs")
         self._t_prev = t
         return dt
+
+    def telemetry(self) -> dict[str, np.ndarray]:
+        """Signals to record after each call: here ``s``; subclasses add their own keys.
+        The keys and shapes must not change between ``reset()`` and the end of a run."""
+        return {"s": self.s}
 
     @abc.abstractmethod
     def __call__(self, t: float, state: State, reference: ReferenceSample) -> np.ndarray: ...

@@ -1,7 +1,7 @@
 """Robust integral of the sign of the error (RISE), the project's robust asymptotic baseline.
 
 Fischer, Hughes, Walters, Schwartz, Dixon, "Nonlinear RISE-Based Control of an Autonomous
-Underwater Vehicle", IEEE T-RO 30(4), 2014 (SPEC section 6; the paper's ref. [26] could not
+Underwater Vehicle", IEEE T-RO 30(4), 2014 (docs/model.md section 6; the paper's ref. [26] could not
 be recovered):
 
   e1 = eta_d - eta,  e2 = e1_dot + a1 e1
@@ -28,7 +28,7 @@ __all__ = ["RISEGains", "RISE"]
 
 @dataclasses.dataclass(frozen=True)
 class RISEGains:
-    """RISE gains, tuned for the paper's vehicle (SPEC's start gains a1 = a2 = 2, ks = 20,
+    """RISE gains, tuned for the paper's vehicle (the original start gains a1 = a2 = 2, ks = 20,
     b = 30 are unstable here, see below).
 
     Linearised about the reference, each axis obeys M e''' + (D + ks + 1) e'' +
@@ -70,6 +70,10 @@ class RISE(Controller):
         self._e2_0 = None
         self._integrand_prev = None
         self.tau_world = np.zeros(4)
+
+    def telemetry(self) -> dict[str, np.ndarray]:
+        """``s`` = e2 (4,) and ``integral`` (4,), the integral part of mu, after the last call."""
+        return {"s": self.s, "integral": self.integral}
 
     def __call__(self, t: float, state: State, reference: ReferenceSample) -> np.ndarray:
         g = self.gains
