@@ -3,22 +3,26 @@
     python benchmarks/bench_logging.py [--duration 10] [--controller armftc] [--width 640 ...]
 
 Prints one table: wall time without observers, with the Rerun logger (decimation 1 and 10),
-and with the chase-camera renderer at 30 frames per simulated second (with and without
-shadows); the time spent inside the observer's calls, per 1000 control rows or per frame
-(render + JPEG + send); and the .rrd size. Timing lives here, never in tests.
+and with the chase-camera renderer at 30 frames per simulated second (quality "full" and
+"fast", in the main process and in worker processes); the time spent inside the observer's
+calls, per 1000 control rows or per frame (in the main process: rendering, H.264 encoding
+and logging; with workers: mostly waiting for them at the end), the rendering and encoding
+seconds per frame summed over the processes, and the .rrd size. Timing lives here, never
+in tests.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-from armftc.rendering import configure_gl
+from armftc.gl import configure_gl
 
-BACKEND = configure_gl()  # before mujoco is imported (see armftc.rendering)
+BACKEND = configure_gl()  # before mujoco is imported (see armftc.gl)
 
 import armftc  # noqa: E402
 from armftc.controllers import make_controller  # noqa: E402
@@ -49,12 +53,13 @@ class _Timed:
         self.seconds += time.perf_counter() - t
 
 
-def _run(args, observers=()):
+def _run(args, observers=(), recording=None):
     plant = armftc.SimplifiedPlant(dt=1e-3)
     ctl = make_controller(args.controller)
     t = time.perf_counter()
     result = armftc.simulate(plant, ctl, armftc.Helix(), args.duration,
-                             disturbance=armftc.PaperDisturbance(), observers=list(observers))
+                             disturbance=armftc.PaperDisturbance(), observers=list(observers),
+                             recording=recording)
     return time.perf_counter() - t, result
 
 
@@ -74,48 +79,54 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         base = min(_run(args)[0] for _ in range(args.repeat))
         n_rows = int(round(args.duration / 1e-3))
-        rows.append(("no observers", base, None, None, None, None))
+        rows.append(("no observers", base, None, None, None, None, None))
         for dec in (1, 10):
             best, size = float("inf"), 0
             for i in range(args.repeat):
                 path = Path(tmp) / f"log{dec}_{i}.rrd"
-                rec = open_recording(path, blueprint=make_blueprint(has_phi=True))
-                timed = _Timed(RerunLogger(rec, decimation=dec))
-                wall, _ = _run(args, [timed])
+                rec = open_recording(path, blueprint=make_blueprint(
+                    telemetry=["s", "phi_hat", "integral"]))
+                timed = _Timed(RerunLogger(decimation=dec))
+                wall, _ = _run(args, [timed], rec)
                 rec.disconnect()
                 if timed.seconds < best:
                     best, best_wall, size = timed.seconds, wall, path.stat().st_size
             rows.append((f"rerun logger, decimation {dec}", best_wall, best,
-                         1000 * best / n_rows * 1000, None, size))
+                         1000 * best / n_rows * 1000, None, None, size))
         if not args.no_render:
             if BACKEND is None:
                 print("rendering skipped: no OpenGL backend works", file=sys.stderr)
-            for shadows in (True, False):
+            workers = min(8, os.cpu_count() or 1)
+            for quality, n in (("full", 0), ("fast", 0), ("fast", workers)):
                 if BACKEND is None:
                     break
-                path = Path(tmp) / f"render{shadows}.rrd"
+                path = Path(tmp) / f"render{quality}{n}.rrd"
                 rec = open_recording(path, blueprint=make_blueprint(has_video=True))
-                fr = FrameRenderer(rec, rate=args.rate, width=args.width, height=args.height,
-                                   shadows=shadows)
+                fr = FrameRenderer(rate=args.rate, width=args.width, height=args.height,
+                                   quality=quality, workers=n)
                 timed = _Timed(fr)
-                wall, _ = _run(args, [RerunLogger(rec), timed])
+                wall, _ = _run(args, [RerunLogger(), timed], rec)
                 gl_name = fr.gl_renderer
                 rec.disconnect()
-                rows.append((f"logger + {args.rate:g} fps {args.width}x{args.height}, "
-                             f"{'shadows' if shadows else 'no shadows'}", wall, timed.seconds, None,
-                             1000 * timed.seconds / max(fr.frames_rendered, 1),
-                             path.stat().st_size))
+                frames = max(fr.frames_rendered, 1)
+                rows.append((f"logger + {args.rate:g} fps {args.width}x{args.height}, {quality}, "
+                             f"{n or 'no'} workers", wall, timed.seconds, None,
+                             1000 * timed.seconds / frames,
+                             (1000 * fr.stats["render"] / frames,
+                              1000 * fr.stats["encode"] / frames), path.stat().st_size))
 
     print(f"{args.duration:g} s simulated, dt = 1 ms ({n_rows} rows), controller "
           f"{args.controller}, GL backend {BACKEND} ({gl_name})")
-    head = (f"{'case':<44} {'wall [s]':>9} {'in observer [s]':>16} "
-            f"{'ms per 1000 control rows':>25} {'ms/frame':>9} {'rrd [MB]':>9}")
+    head = (f"{'case':<48} {'wall [s]':>9} {'in observer [s]':>16} "
+            f"{'ms per 1000 rows':>17} {'ms/frame':>9} {'render+encode ms/frame':>23} "
+            f"{'rrd [MB]':>9}")
     print(head)
     print("-" * len(head))
-    for name, wall, inside, per_rows, per_frame, size in rows:
+    for name, wall, inside, per_rows, per_frame, work, size in rows:
         f = lambda v, spec: "-" if v is None else format(v, spec)  # noqa: E731
-        print(f"{name:<44} {wall:>9.3f} {f(inside, '.3f'):>16} {f(per_rows, '.1f'):>25} "
-              f"{f(per_frame, '.1f'):>9} "
+        w = "-" if work is None else f"{work[0]:.1f} + {work[1]:.1f}"
+        print(f"{name:<48} {wall:>9.3f} {f(inside, '.3f'):>16} {f(per_rows, '.1f'):>17} "
+              f"{f(per_frame, '.1f'):>9} {w:>23} "
               f"{f(None if size is None else size / 1e6, '.2f'):>9}")
     return 0
 

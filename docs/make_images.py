@@ -5,7 +5,7 @@
 
 * chase_frames.png: four chase-camera frames of ARM-FTC's known-parameter variant on the
   6-DOF MuJoCo plant along the paper's helix (rendered by armftc.rendering.FrameRenderer,
-  the same code that puts frames into the Rerun recording);
+  the same code that draws the recording's video stream, here in this process);
 * fig6_errors.png: the paper's Fig. 6 (tracking errors of the three controllers) on the
   simplified model, from armftc.figures;
 * plants_roll.png: tracking error and roll of the three controllers on the 6-DOF plant.
@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from armftc.rendering import configure_gl
+from armftc.gl import configure_gl
 
 configure_gl()
 
@@ -45,7 +45,7 @@ def main() -> None:
     six = {name: run("mujoco", name) for name in ("known", "armftc", "rise")}
 
     r = six["known"]
-    renderer = FrameRenderer(None, width=480, height=360)
+    renderer = FrameRenderer(width=480, height=360, workers=0)
     tiles = []
     for t in (2.0, 12.0, 25.0, 40.0):
         k = int(round(t / r.control_dt))

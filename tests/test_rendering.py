@@ -1,9 +1,9 @@
-"""Headless chase-camera frames on the CPU (Mesa EGL/OSMesa): visible vehicle, exact count."""
+"""Headless chase-camera frames on the CPU (Mesa EGL/OSMesa): visible vehicle, exact count,
+one H.264 stream whatever the number of workers, and the vehicle of the given model."""
 
 from __future__ import annotations
 
 import ctypes.util
-import io
 import json
 import math
 import os
@@ -15,13 +15,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from armftc.rendering import configure_gl, frame_count, frame_times
+from armftc.gl import configure_gl
+from armftc.rendering import frame_count, frame_times
 
 BACKEND = configure_gl()  # before anything imports mujoco in this module's tests
 
 import armftc  # noqa: E402
-from armftc.recording import CAMERA, open_recording, read_recording  # noqa: E402
+from armftc.recording import CAMERA, open_recording, read_video_stream  # noqa: E402
 from armftc.rendering import FrameRenderer  # noqa: E402
+from armftc.vehicle import Vehicle  # noqa: E402
+from armftc.video import decode_samples, is_keyframe  # noqa: E402
 
 # CI installs Mesa and sets ARMFTC_REQUIRE_GL=1, so that a broken GL fails instead of skipping.
 if BACKEND is None and os.environ.get("ARMFTC_REQUIRE_GL") == "1":
@@ -63,20 +66,30 @@ class Bomb:
         pass
 
 
-def _decode(chunks):
-    from PIL import Image
-    blobs = []
-    for c in chunks:
-        if c.is_static:
-            continue
-        col = c.to_record_batch().column("EncodedImage:blob").to_pylist()
-        blobs += [bytes(v[0]) if isinstance(v, list) else bytes(v) for v in col]
-    return [np.asarray(Image.open(io.BytesIO(b)).convert("RGB")) for b in blobs]
-
-
-def _simulate(duration, observers, control_dt=0.01):
+def _simulate(duration, observers, control_dt=0.01, recording=None):
     return armftc.simulate(armftc.SimplifiedPlant(dt=1e-3), PD(), armftc.Helix(), duration,
-                           control_dt=control_dt, observers=observers)
+                           control_dt=control_dt, observers=observers, recording=recording)
+
+
+def red_hull_model(path: Path) -> Path:
+    """models/auv.xml with a bright red hull and an extra sphere ("sonar_dome") on top, as
+    one self-contained MJCF file."""
+    import mujoco
+
+    spec = mujoco.MjSpec.from_file(str(armftc.assets.model_path("auv.xml")))
+    spec.geom("hull").rgba = [1.0, 0.0, 0.0, 1.0]
+    body = spec.body("auv")
+    dome = body.add_geom(name="sonar_dome", type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                         size=[0.09, 0, 0], pos=[0.2, 0, 0.12], rgba=[1.0, 0.0, 0.0, 1.0])
+    dome.contype = dome.conaffinity = 0
+    dome.group, dome.mass = 2, 0.0
+    path.write_text(spec.to_xml())
+    return path
+
+
+def red_fraction(img: np.ndarray) -> float:
+    i = img.astype(int)
+    return float(np.mean((i[..., 0] > 120) & (i[..., 1] < 60) & (i[..., 2] < 60)))
 
 
 @pytest.mark.parametrize("rate, duration, n", [(30, 1.0, 30), (30, 1.01, 31), (30, 0.999, 30),
@@ -89,7 +102,7 @@ def test_frame_count_is_ceil_rate_times_duration(rate, duration, n):
 
 @needs_gl
 def test_vehicle_is_visible_and_moves():
-    fr = FrameRenderer(None, width=W, height=H)
+    fr = FrameRenderer(width=W, height=H, workers=0)
     try:
         a = fr.render([0.0, 2.0, 0.0], [1.0, 0.0, 0.0, 0.0]).copy()
         yaw = math.pi / 2  # same place, turned: the camera tracks the COM, the view is fixed
@@ -108,25 +121,48 @@ def test_vehicle_is_visible_and_moves():
 
 
 @needs_gl
-def test_frames_logged_on_sim_time_with_exact_count(tmp_path):
+@pytest.mark.parametrize("workers", [0, 2])
+def test_video_stream_on_sim_time_with_exact_count(tmp_path, workers):
     path = tmp_path / "run.rrd"
     rec = open_recording(path)
-    fr = FrameRenderer(rec, rate=20, width=W, height=H, chunk_frames=4)
-    _simulate(0.5, [fr])
+    fr = FrameRenderer(rate=20, width=W, height=H, workers=workers, segment_seconds=0.2)
+    _simulate(0.5, [fr], recording=rec)
     rec.disconnect()
-    cam = read_recording(path)[CAMERA]
+    times, samples = read_video_stream(path)
     assert fr.frames_rendered == frame_count(20, 0.5) == 10
-    assert cam["rows"] == 10
-    np.testing.assert_allclose(cam["times"], np.arange(10) / 20, atol=1e-9)
-    frames = _decode(cam["chunks"])
+    np.testing.assert_allclose(times, np.arange(10) / 20, atol=1e-9)
+    assert samples == fr.samples
+    # a keyframe starts every segment (0.2 s = 4 frames), and only there
+    assert [is_keyframe(s) for s in samples] == [j % 4 == 0 for j in range(10)]
+    frames = decode_samples(samples)
     assert len(frames) == 10 and frames[0].shape == (H, W, 3)
     assert all(f.std() > 10.0 for f in frames)
     assert np.abs(frames[0].astype(int) - frames[-1].astype(int)).mean() > 1.0
+    # what was encoded is what the renderer draws at those states (lossy, so about)
+    r = _simulate(0.5, [])
+    k = int(round(0.45 / r.control_dt))
+    with FrameRenderer(width=W, height=H, workers=0) as single:
+        direct = single.render(r.position[k], r.quat[k]).astype(float)
+    mse = np.mean((frames[9].astype(float) - direct) ** 2)
+    assert 10 * np.log10(255 ** 2 / mse) > 30.0
+
+
+@needs_gl
+def test_workers_do_not_change_the_stream():
+    """Segments are encoded on their own: the bytes do not depend on the number of workers
+    or on which worker rendered which segment."""
+    streams = []
+    for workers in (0, 1, 3):
+        fr = FrameRenderer(rate=30, width=64, height=48, workers=workers, segment_seconds=0.1)
+        _simulate(0.4, [fr])
+        streams.append(fr.samples)
+    assert len(streams[0]) == 12
+    assert streams[0] == streams[1] == streams[2]
 
 
 @needs_gl
 def test_frame_count_with_a_rate_not_dividing_the_control_period(tmp_path):
-    fr = FrameRenderer(None, rate=30, width=32, height=24)
+    fr = FrameRenderer(rate=30, width=32, height=24, workers=0)
     _simulate(0.35, [fr], control_dt=0.02)  # frames every 33.3 ms, rows every 20 ms
     assert fr.frames_rendered == frame_count(30, 0.35) == 11
 
@@ -135,31 +171,72 @@ def test_frame_count_with_a_rate_not_dividing_the_control_period(tmp_path):
 def test_interrupted_run_frames_stop_at_failure(tmp_path):
     path = tmp_path / "run.rrd"
     rec = open_recording(path)
-    fr = FrameRenderer(rec, rate=20, width=W, height=H)
+    fr = FrameRenderer(rate=20, width=W, height=H, workers=1)
     with pytest.raises(RuntimeError):
-        _simulate(1.0, [fr, Bomb(24)])  # rows every 10 ms; row 24 is t = 0.24 s
-    cam = read_recording(path)[CAMERA]  # no disconnect: as after a crash
-    assert cam["rows"] == 5  # frames at 0, 0.05, ..., 0.20 (t <= 0.24 + 0.01)
-    assert cam["times"][-1] == pytest.approx(0.20)
+        _simulate(1.0, [fr, Bomb(24)], recording=rec)  # rows every 10 ms; row 24: t = 0.24 s
+    times, samples = read_video_stream(path)  # no disconnect: as after a crash
+    assert len(samples) == 5  # frames at 0, 0.05, ..., 0.20 (t <= 0.24 + 0.01)
+    assert times[-1] == pytest.approx(0.20)
+    assert len(decode_samples(samples)) == 5
     rec.disconnect()
 
 
 @needs_gl
-def test_video_file(tmp_path):
-    pytest.importorskip("imageio")
-    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
+def test_video_file_is_the_recorded_stream(tmp_path):
+    import av
+
     video = tmp_path / "run.mp4"
-    fr = FrameRenderer(None, rate=20, width=W, height=H, video_path=video)
-    _simulate(0.5, [fr])
-    n, secs = imageio_ffmpeg.count_frames_and_secs(str(video))
-    assert n == 10 and secs == pytest.approx(0.5, abs=0.06)
+    path = tmp_path / "run.rrd"
+    rec = open_recording(path)
+    fr = FrameRenderer(rate=20, width=W, height=H, video_path=video, workers=1)
+    _simulate(0.5, [fr], recording=rec)
+    rec.disconnect()
+    with av.open(str(video)) as f:
+        stream = f.streams.video[0]
+        packets = [bytes(p) for p in f.demux(stream) if p.size]
+        assert stream.average_rate == 20 and (stream.width, stream.height) == (W, H)
+        assert float(stream.duration * stream.time_base) == pytest.approx(0.5)
+    _, samples = read_video_stream(path)
+    assert len(packets) == len(samples) == 10
+    # the same pictures: the MP4 holds the recording's samples (remuxed, not re-encoded)
+    mp4_frames = [fr_.to_ndarray(format="rgb24") for fr_ in av.open(str(video)).decode(video=0)]
+    for a, b in zip(mp4_frames, decode_samples(samples)):
+        np.testing.assert_array_equal(a, b)
+
+
+@needs_gl
+def test_a_different_hull_is_what_the_frames_show(tmp_path):
+    red = Vehicle.load(red_hull_model(tmp_path / "red.xml"))
+    pose = ([0.0, 2.0, 0.0], [1.0, 0.0, 0.0, 0.0])
+    with FrameRenderer(width=W, height=H, workers=0) as default:
+        a = default.render(*pose).copy()
+    fr = FrameRenderer(vehicle=red, rate=10, width=W, height=H, workers=1)
+    with fr:
+        b = fr.render(*pose).copy()
+    _simulate(0.3, [fr])
+    assert red_fraction(a) < 0.0005 < 0.003 < red_fraction(b)
+    frames = decode_samples(fr.samples)
+    assert len(frames) == 3 and all(red_fraction(f) > 0.003 for f in frames)
+
+
+@needs_gl
+def test_a_4dof_vehicle_renders_from_the_pose(tmp_path):
+    """slides + yaw hinge: placed from position and the yaw of the quaternion."""
+    four, six = Vehicle.load(dof=4), Vehicle.load(dof=6)
+    yaw = 0.7
+    q = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
+    imgs = []
+    for v in (four, six):
+        with FrameRenderer(vehicle=v, width=W, height=H, workers=0) as fr:
+            imgs.append(fr.render([0.5, 1.0, -0.2], q).astype(float))
+    assert np.abs(imgs[0] - imgs[1]).mean() < 1.0
 
 
 def test_bad_arguments_raise_value_error(tmp_path):
     for kw in ({"rate": 0}, {"rate": float("nan")}, {"width": 0}, {"height": 1.5},
-               {"jpeg_quality": 100}, {"video_path": tmp_path / "a.avi"},
-               {"video_path": tmp_path / "no" / "a.mp4"}, {"model": "nope.xml"},
-               {"recording": "x.rrd"}):
+               {"width": 641}, {"quality": "best"}, {"workers": -1}, {"segment_seconds": 0},
+               {"crf": 60}, {"preset": "warp"}, {"video_path": tmp_path / "a.avi"},
+               {"video_path": tmp_path / "no" / "a.mp4"}, {"vehicle": "auv.xml"}):
         with pytest.raises(ValueError):
             FrameRenderer(**kw)
     if BACKEND is not None:
@@ -182,15 +259,16 @@ def _child(code: str, **env) -> dict:
 
 _RUN = """
     import json, numpy as np, armftc
-    from armftc.rendering import configure_gl, FrameRenderer, RenderingUnavailableError
+    from armftc.gl import configure_gl
     backend = configure_gl()
-    fr = FrameRenderer(None, rate=10, width=32, height=24)
+    from armftc.rendering import FrameRenderer, RenderingUnavailableError
+    fr = FrameRenderer(rate=10, width=32, height=24, workers=1)
     ref = armftc.Helix()
     ctl = type("Zero", (), {"reset": lambda s: None,
                             "__call__": lambda s, t, st, r: np.zeros(4)})()
     armftc.simulate(armftc.SimplifiedPlant(), ctl, ref, 0.2, control_dt=0.01, observers=[fr])
     try:
-        FrameRenderer(None, width=8, height=8, required=True); required = "ok"
+        FrameRenderer(width=8, height=8, required=True); required = "ok"
     except RenderingUnavailableError as e:
         required = "raised"
     print(json.dumps({"backend": backend, "frames": fr.frames_rendered, "required": required}))
