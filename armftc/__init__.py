@@ -19,5 +19,15 @@ __all__ = [
     "make_disturbance", "SimulationDivergedError", "Plant", "SimplifiedPlant", "make_plant",
     "PLANTS", "Controller", "State", "ARMFTC", "ARMFTCGains", "KnownParameterFTC", "RISE",
     "RISEGains", "make_controller", "known_phi", "regressor", "SimulationResult", "simulate",
+    "Vehicle",
 ]
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str):
+    # Vehicle (like MujocoPlant) imports mujoco: only when asked for, so that ``import
+    # armftc`` does not bind MuJoCo's GL backend before armftc.gl.configure_gl().
+    if name == "Vehicle":
+        from armftc.vehicle import Vehicle
+        return Vehicle
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -8,7 +8,8 @@ import math
 import sys
 from typing import Callable
 
-__all__ = ["positive_float", "nonnegative_float", "positive_int", "run_main", "UsageError"]
+__all__ = ["positive_float", "nonnegative_float", "positive_int", "nonnegative_int", "run_main",
+           "UsageError"]
 
 
 class UsageError(ValueError):
@@ -34,14 +35,23 @@ def nonnegative_float(text: str) -> float:
     return _number(text, strict=False)
 
 
-def positive_int(text: str) -> int:
+def _integer(text: str, *, strict: bool) -> int:
     try:
         v = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if v <= 0:
-        raise argparse.ArgumentTypeError(f"expected an integer > 0, got {text!r}")
+    if v < 0 or (strict and v == 0):
+        raise argparse.ArgumentTypeError(
+            f"expected an integer {'>' if strict else '>='} 0, got {text!r}")
     return v
+
+
+def positive_int(text: str) -> int:
+    return _integer(text, strict=True)
+
+
+def nonnegative_int(text: str) -> int:
+    return _integer(text, strict=False)
 
 
 def run_main(main: Callable[[list[str] | None], int], argv: list[str] | None = None) -> int:

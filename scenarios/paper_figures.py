@@ -1,61 +1,10 @@
 #!/usr/bin/env python3
 """Reproduce the paper's Figs. 3-6 as PNG files (headless).
 
-    python scenarios/paper_figures.py                     # 60 s, simplified plant, figures/
-    python scenarios/paper_figures.py --plant mujoco --out figures/mujoco
-
-Runs the known-parameter variant (Fig. 3), ARM-FTC (Fig. 4) and RISE (Fig. 5) on the paper's
-helix with its disturbance, then compares their tracking errors (Fig. 6). Prints the metrics
-table and writes metrics.json beside the figures.
+The same as the ``armftc-figures`` command (``armftc.apps.figures``); ``--help`` lists options.
 """
 
-from __future__ import annotations
-
-import argparse
-import json
-import sys
-from pathlib import Path
-
-from armftc.cli import positive_float, run_main
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
-    parser.add_argument("--plant", default="simplified",
-                        choices=("simplified", "mujoco-4dof", "mujoco"))
-    parser.add_argument("--duration", type=positive_float, default=60.0)
-    parser.add_argument("--dt", type=positive_float, default=1e-3)
-    parser.add_argument("--disturbance", default="paper", choices=("paper", "none"))
-    parser.add_argument("--out", type=Path, default=Path("figures"),
-                        help="output directory (created)")
-    args = parser.parse_args(argv)
-
-    import armftc
-    from armftc import figures
-    from armftc.controllers import make_controller
-    from armftc.metrics import format_table
-
-    args.out.mkdir(parents=True, exist_ok=True)
-    results = {}
-    for name in ("known", "armftc", "rise"):
-        plant = armftc.make_plant(args.plant, dt=args.dt)
-        results[name] = armftc.simulate(
-            plant, make_controller(name), armftc.Helix(), args.duration,
-            disturbance=armftc.make_disturbance(args.disturbance), eta0=(0.0, 1.0, 0.0, 0.0))
-        print(f"{name:>7}: done in {results[name].metrics['wall_time_s']:.1f} s", flush=True)
-    paths = [
-        figures.figure_response(results["known"], args.out / "fig3_known.png", number=3),
-        figures.figure_response(results["armftc"], args.out / "fig4_armftc.png", number=4),
-        figures.figure_rise(results["rise"], args.out / "fig5_rise.png"),
-        figures.figure_errors(results, args.out / "fig6_errors.png"),
-    ]
-    metrics = [r.metrics for r in results.values()]
-    (args.out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-    print(format_table(metrics))
-    for p in paths:
-        print(f"wrote {p}")
-    return 0
-
+from armftc.apps.figures import cli
 
 if __name__ == "__main__":
-    sys.exit(run_main(main))
+    cli()

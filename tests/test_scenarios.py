@@ -84,6 +84,31 @@ def test_malformed_model_exits_2(tmp_path):
     assert "bad.xml" in r.stderr
 
 
+def test_model_option_reaches_the_plant_the_hull_and_the_frames(tmp_path):
+    """--model once: the plant simulates it, the recording draws its hull (with the extra
+    sphere) and the frames show its red hull."""
+    from test_rendering import BACKEND, red_fraction, red_hull_model
+
+    from armftc.recording import read_recording, read_video_stream
+    from armftc.video import decode_samples
+
+    red = red_hull_model(tmp_path / "red.xml")
+    args = ["--model", "red.xml", "--duration", "0.5", "--fps", "10", "--width", "160",
+            "--height", "120", "--quiet", "--save", "red.rrd"]
+    r = _helix(tmp_path, *args, *(["--render"] if BACKEND else []))
+    assert r.returncode == 0, r.stderr
+    assert f"model {red.resolve()}" in r.stdout
+    content = read_recording(tmp_path / "red.rrd")
+    assert "world/vehicle/hull/sonar_dome" in content
+    hull = content["world/vehicle/hull/hull"]["chunks"][0].to_record_batch()
+    colors = [c for c in hull.schema.names if c.endswith(":colors")]
+    assert hull.column(colors[0]).to_pylist()[0] == [0xFF0000FF]  # RGBA, red
+    if BACKEND:
+        times, samples = read_video_stream(tmp_path / "red.rrd")
+        frames = decode_samples(samples)
+        assert len(frames) == 5 and all(red_fraction(f) > 0.003 for f in frames)
+
+
 def test_ctrl_c_leaves_a_readable_recording(tmp_path):
     """Ctrl-C on a simulated-time trigger, not a wall-clock sleep: the user controller sends
     SIGINT to its own process when the simulated t first reaches t_stop (os.kill handles a
@@ -152,7 +177,8 @@ def test_readme_quick_start_from_a_fresh_clone(tmp_path):
     quick = readme.split("## Quick start", 1)[1].split("```bash", 1)[1].split("```", 1)[0]
     commands = [ln.strip() for ln in quick.strip().splitlines() if ln.strip()]
     assert len(commands) == 2 and commands[1] == "python -m pytest -q"
-    assert commands[0].endswith("&& python scenarios/helix.py")
+    assert commands[0].startswith("pip install") and commands[0].endswith(
+        "&& python scenarios/helix.py")
     if shutil.which("git") is None or not (ROOT / ".git").exists():
         pytest.skip("not a git checkout")
     clone = tmp_path / "clone"
@@ -166,6 +192,9 @@ def test_readme_quick_start_from_a_fresh_clone(tmp_path):
     content = read_recording(clone / "helix.rrd")
     assert content["error/x"]["times"][-1] == pytest.approx(60.0, abs=0.02)
     assert len(content["camera/chase"]["times"]) == 1800
+    assert "VideoStream:sample" in content["camera/chase"]["chunks"][-1].to_record_batch() \
+        .schema.names or any("VideoStream:sample" in c.to_record_batch().schema.names
+                             for c in content["camera/chase"]["chunks"])
 
 
 def test_same_inputs_same_outputs_across_processes(tmp_path):
@@ -181,3 +210,39 @@ def test_same_inputs_same_outputs_across_processes(tmp_path):
     a, b, c = metrics(3, "a.json"), metrics(3, "b.json"), metrics(4, "c.json")
     assert a == b
     assert a["max_abs_error"] != c["max_abs_error"]
+
+
+def test_console_scripts_are_the_scenarios():
+    """The installed entry points are the functions the scenario scripts call."""
+    from importlib.metadata import entry_points
+
+    from armftc.apps import compare, figures, helix
+    eps = {ep.name: ep for ep in entry_points(group="console_scripts")
+           if ep.name.startswith("armftc-")}
+    assert {n: eps[n].load() for n in eps} == {"armftc-helix": helix.cli,
+                                               "armftc-compare": compare.cli,
+                                               "armftc-figures": figures.cli}
+    for script, module in (("helix.py", "helix"), ("compare.py", "compare"),
+                           ("paper_figures.py", "figures")):
+        text = (ROOT / "scenarios" / script).read_text()
+        assert f"from armftc.apps.{module} import cli" in text
+
+
+def test_wheel_ships_the_models_and_the_entry_points(tmp_path):
+    """A wheel built from the tree holds models/ as armftc.models and the three commands."""
+    import zipfile
+
+    r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps",
+                        "-q", "-w", str(tmp_path), str(ROOT)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    (wheel,) = tmp_path.glob("armftc-*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    for model in sorted(p.name for p in (ROOT / "models").glob("*.xml")):
+        assert f"armftc/models/{model}" in names
+    assert not any(n.startswith("models/") for n in names)
+    ep = next(n for n in names if n.endswith("entry_points.txt"))
+    text = zipfile.ZipFile(wheel).read(ep).decode()
+    for cmd in ("armftc-helix = armftc.apps.helix:cli", "armftc-compare = armftc.apps.compare:cli",
+                "armftc-figures = armftc.apps.figures:cli"):
+        assert cmd in text

@@ -1,0 +1,226 @@
+"""The paper's helix (Wu 2022, section 4): track it with a controller on a plant, record it.
+
+    armftc-helix                                   # ARM-FTC on the 6-DOF plant
+    armftc-helix --plant simplified --controller known --no-render
+    armftc-helix --controller my_module:MyController --metrics out.json
+
+(``python scenarios/helix.py`` is the same command.)
+
+Writes a Rerun recording (default helix.rrd; replay with ``rerun helix.rrd``), prints a
+metrics table, and optionally a JSON file of the metrics (``--metrics``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from armftc.cli import nonnegative_float, nonnegative_int, positive_float, positive_int, \
+    run_main
+
+PLANTS = ("simplified", "mujoco-4dof", "mujoco")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    import rerun as rr
+
+    parser = argparse.ArgumentParser(
+        description="Track the paper's helix with ARM-FTC (or another controller) and record "
+                    "the run to Rerun.")
+    parser.add_argument("--plant", default="mujoco", choices=PLANTS,
+                        help="plant to control (default: the 6-DOF MuJoCo body)")
+    parser.add_argument("--model", type=Path, default=None,
+                        help="MJCF file of the vehicle: simulated by the MuJoCo plants, drawn "
+                             "in the recording and rendered (default: the package's auv.xml, "
+                             "auv_4dof.xml for mujoco-4dof); a bare name that is no file here "
+                             "names one of the package's models")
+    parser.add_argument("--controller", default="armftc",
+                        help="armftc | known | rise | module:Class | file.py:Class "
+                             "(default: armftc)")
+    parser.add_argument("--gain", action="append", default=[], metavar="NAME=VALUE",
+                        help="override a controller gain, repeatable: --gain psi_gain=0.05 "
+                             "--gain K1=8,8,8,10 (fields of ARMFTCGains / RISEGains)")
+    parser.add_argument("--duration", type=positive_float, default=60.0,
+                        help="simulated seconds (default 60)")
+    parser.add_argument("--dt", type=positive_float, default=1e-3,
+                        help="plant step in s (default 0.001)")
+    parser.add_argument("--control-dt", type=positive_float, default=None,
+                        help="control period in s, a multiple of --dt (default: --dt)")
+    parser.add_argument("--disturbance", default="paper", choices=("paper", "none"),
+                        help="external disturbance (default: the paper's)")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the initial-pose perturbation (see --initial-noise)")
+    parser.add_argument("--initial-noise", type=nonnegative_float, default=0.0,
+                        help="std. dev. of a seeded Gaussian perturbation of the initial pose "
+                             "[m, m, m, rad] (default 0: the paper's [0, 1, 0, 0])")
+    parser.add_argument("--metrics", type=Path, default=None, help="write metrics JSON here")
+    parser.add_argument("--no-render", action="store_true", help="do not render camera frames")
+    parser.add_argument("--render", action="store_true",
+                        help="require rendering: fail if no GL backend works")
+    parser.add_argument("--fps", type=positive_float, default=30.0,
+                        help="rendered frames per simulated second (default 30)")
+    parser.add_argument("--width", type=positive_int, default=640)
+    parser.add_argument("--height", type=positive_int, default=480)
+    parser.add_argument("--video", type=Path, default=None,
+                        help="also write the H.264 stream of the recording to this MP4")
+    parser.add_argument("--workers", type=nonnegative_int, default=None,
+                        help="rendering processes (default: one per CPU core, at most 8; "
+                             "0: render in this process)")
+    parser.add_argument("--quality", default="auto", choices=("auto", "full", "fast"),
+                        help="rendering quality: full = shadows, reflections, multisampling; "
+                             "fast = none; auto (default) = full on a GPU, fast on a CPU "
+                             "rasterizer")
+    parser.add_argument("--decimation", type=positive_int, default=10,
+                        help="log every N-th control step to Rerun (default 10)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    rr.script_add_args(parser)
+    parser.set_defaults(save="helix.rrd")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    from armftc.rendering import RenderingUnavailableError
+
+    try:
+        return _main(argv)
+    except RenderingUnavailableError as exc:  # --render / --video asked for frames
+        raise ValueError(f"{exc}; install Mesa's EGL or OSMesa, or drop --render/--video") \
+            from None
+
+
+def _main(argv: list[str] | None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.video is not None and args.video.suffix.lower() != ".mp4":
+        raise ValueError(f"--video: expected a .mp4 path, got {str(args.video)!r}")
+    if args.no_render and (args.render or args.video):
+        raise ValueError("--no-render contradicts --render/--video")
+    if args.metrics is not None and not args.metrics.parent.exists():
+        raise ValueError(f"--metrics: directory {str(args.metrics.parent)!r} does not exist")
+    if args.save is not None and not Path(args.save).resolve().parent.exists():
+        raise ValueError(f"--save: directory {str(Path(args.save).parent)!r} does not exist")
+
+    from armftc.gl import configure_gl
+    configure_gl()  # before anything imports mujoco: MUJOCO_GL=egl unless the user chose
+
+    import numpy as np
+
+    import armftc
+    from armftc.controllers import make_controller, parse_gains
+    from armftc.metrics import format_table
+
+    params = armftc.AUVParams()
+    from armftc.runner import controller_telemetry
+    from armftc.vehicle import Vehicle
+
+    # One vehicle, for the plant, the recording's hull and the frames.
+    vehicle = Vehicle.load(_model_arg(args.model), params=params,
+                           dof=4 if args.plant == "mujoco-4dof" else 6)
+    extra = {} if args.plant == "simplified" else {"vehicle": vehicle}
+    plant = armftc.make_plant(args.plant, params if not extra else None, dt=args.dt, **extra)
+    controller = make_controller(args.controller, params, gains=parse_gains(args.gain))
+    reference = armftc.Helix()
+    disturbance = armftc.make_disturbance(args.disturbance)
+    eta0 = np.array([0.0, 1.0, 0.0, 0.0])  # the paper's initial pose
+    if args.initial_noise > 0:
+        eta0 = eta0 + np.random.default_rng(args.seed).normal(0.0, args.initial_noise, 4)
+    control_dt = args.dt if args.control_dt is None else args.control_dt
+    armftc.runner.control_steps(control_dt, args.dt)  # validate before opening a recording
+    telemetry = controller_telemetry(controller)
+
+    import rerun as rr
+
+    from armftc.progress import Progress
+    from armftc.recording import RerunLogger, make_blueprint
+    from armftc.rendering import FrameRenderer
+
+    logger = RerunLogger(decimation=args.decimation, reference=reference, vehicle=vehicle)
+    renderer = None
+    if not args.no_render:
+        renderer = FrameRenderer(vehicle=vehicle, rate=args.fps, width=args.width,
+                                 height=args.height, video_path=args.video,
+                                 required=args.render or bool(args.video),
+                                 workers=args.workers, quality=args.quality)
+    # Everything is validated: only now open the recording (bad input never touches a file).
+    rec = rr.script_setup(args, "armftc_helix", default_blueprint=make_blueprint(
+        telemetry=telemetry, has_video=renderer is not None))
+    observers = [logger] + ([renderer] if renderer is not None else [])
+    if not args.quiet:
+        observers.append(Progress())
+    print(f"helix: {args.controller} on the {args.plant} plant, {args.duration:g} s, "
+          f"dt = {args.dt:g} s, disturbance {args.disturbance}, model {vehicle.path}",
+          flush=True)
+    try:
+        result = armftc.simulate(plant, controller, reference, args.duration,
+                                 disturbance=disturbance, control_dt=control_dt, eta0=eta0,
+                                 observers=observers, recording=rec)
+    except armftc.SimulationDivergedError as exc:
+        print(f"{_prog()}: {exc}", file=sys.stderr)
+        _print_replay(args)
+        return 1
+    except KeyboardInterrupt:
+        print(f"\n{_prog()}: interrupted at simulated t = {plant.t:.3f} s; what ran so far "
+              "is in the recording", file=sys.stderr)
+        _print_replay(args)
+        return 130
+    finally:
+        if renderer is not None:
+            renderer.close()
+        rr.script_teardown(args)
+
+    print(f"\n{_timing_line(result, renderer)}")
+    if renderer is not None:
+        size = sum(map(len, renderer.samples))
+        print(f"frames rendered: {renderer.frames_rendered}, H.264 {size / 1e6:.1f} MB"
+              + ("" if renderer.available else " (no GL backend: ran without frames)"))
+    print()
+    print(format_table([result.metrics]))
+    if args.metrics is not None:
+        args.metrics.write_text(json.dumps(result.metrics, indent=2) + "\n")
+        print(f"metrics written to {args.metrics}")
+    _print_replay(args)
+    return 0
+
+
+def _model_arg(model: Path | None):
+    """``--model``: a file that exists as given is the user's; otherwise the name goes to
+    :func:`armftc.assets.model_path` (a bare name is one of the package's models)."""
+    if model is None:
+        return None
+    return model.resolve() if model.is_file() else model
+
+
+def _prog() -> str:
+    return Path(sys.argv[0]).name if sys.argv and sys.argv[0] else "armftc-helix"
+
+
+def _timing_line(result, renderer) -> str:
+    """Wall seconds: the whole run, the closed loop, the logger, and the renderer's time in
+    this process (mostly waiting for the workers at the end) with the workers' rendering
+    and encoding seconds (summed over workers, overlapping the simulation)."""
+    t = result.timings
+    parts = [f"total {t['total']:.1f} s", f"simulation {t['simulation']:.1f} s",
+             f"logging {t.get('RerunLogger', 0.0):.1f} s"]
+    if renderer is not None and renderer.available:
+        s = renderer.stats
+        where = f"{s['workers']} workers" if s["workers"] else "in process"
+        parts.append(f"frames {t.get('FrameRenderer', 0.0):.1f} s (waiting {s['wait']:.1f} s; "
+                     f"rendering {s['render']:.1f} s and encoding {s['encode']:.1f} s, "
+                     f"{where})")
+    return "wall time: " + ", ".join(parts)
+
+
+def cli() -> None:
+    """Console entry point ``armftc-helix``."""
+    sys.exit(run_main(main))
+
+
+def _print_replay(args) -> None:
+    if args.save and not (args.serve or args.connect or args.stdout):
+        print(f"\nrecording: {args.save}\n  replay:   rerun {args.save}\n"
+              f"  no display? rerun --web-viewer {args.save}   (then open the printed URL)")
+
+
+if __name__ == "__main__":
+    cli()
