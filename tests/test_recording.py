@@ -8,6 +8,7 @@ import subprocess
 
 import numpy as np
 import pytest
+import rerun as rr
 import rerun.blueprint as rrb
 
 import armftc
@@ -311,3 +312,38 @@ def test_progress_line(tmp_path):
     assert last.startswith("simplified/pd stopped: RuntimeError:  50%")
     assert "0.1/0.2 s" in last and "x real time" in last
     assert Progress(io.StringIO()).enabled is False  # not a terminal: silent
+
+
+def test_hull_shapes_are_the_vehicles_visible_geoms(tmp_path):
+    """Every visible geom of the body, in the body frame, with its own size and colour; a
+    different hull gives different shapes."""
+    from armftc.shapes import hull_shapes
+    from armftc.vehicle import Vehicle
+    from test_rendering import red_hull_model
+
+    default = Vehicle.load()
+    m = default.model
+    visible = {m.geom(i).name for i in range(m.ngeom)
+               if m.geom_bodyid[i] == default.body_id and m.geom_group[i] < 3
+               and m.geom_rgba[i][3] > 0}
+    assert {name for name, _ in hull_shapes(default)} == visible and len(visible) >= 5
+
+    red = dict(hull_shapes(Vehicle.load(red_hull_model(tmp_path / "red.xml"))))
+    assert set(red) == visible | {"sonar_dome"}
+    dome = red["sonar_dome"]
+    assert isinstance(dome, rr.Ellipsoids3D)
+    np.testing.assert_allclose(dome.centers.as_arrow_array().to_pylist()[0], [0.2, 0, 0.12],
+                               atol=1e-6)
+    np.testing.assert_allclose(dome.half_sizes.as_arrow_array().to_pylist()[0], [0.09] * 3)
+    hull = red["hull"]
+    assert isinstance(hull, rr.Cylinders3D)
+    assert hull.colors.as_arrow_array().to_pylist() == [0xFF0000FF]
+    g = m.geom("hull")
+    assert hull.lengths.as_arrow_array().to_pylist()[0] == pytest.approx(2 * g.size[1])
+    with pytest.raises(ValueError, match="Vehicle"):
+        hull_shapes("auv.xml")
+    bare = tmp_path / "bare.xml"
+    bare.write_text("<mujoco><worldbody><body name='auv'><freejoint/>"
+                    "<geom size='0.1' group='3'/></body></worldbody></mujoco>")
+    with pytest.raises(ValueError, match="no visible geom"):
+        hull_shapes(Vehicle.load(bare))

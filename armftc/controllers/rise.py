@@ -33,9 +33,10 @@ class RISEGains:
 
     Linearised about the reference, each axis obeys M e''' + (D + ks + 1) e'' +
     (ks + 1)(a1 + a2) e' + (ks + 1) a1 a2 e = (sign term), whose Routh condition is
-    ks + 1 > M a1 a2 / (a1 + a2) - D. With a1 = a2 = 2 and M = 85 (sway), 92 (yaw) it needs
-    ks > 74 and ks > 77: ks = 20 diverges. Defaults: a1 = 4, a2 = 2 (more damping of e2,
-    slower integral), ks = 200 (margin about 3x in yaw), b = 30 (above the disturbance's
+    ks + 1 > M a1 a2 / (a1 + a2) - D. With a1 = a2 = 2 it needs ks > 37, 74, 35, 77 in surge,
+    sway, heave and yaw (M = 44, 85, 43, 92): ks = 20 diverges on every axis. Defaults:
+    a1 = 4, a2 = 2 (more damping of e2, slower integral), ks = 200 (ks + 1 is 1.85 times the
+    bound in yaw, 1.95 in sway), b = 30 (above the disturbance's
     amplitude of 20 N), chosen by a sweep on the 60 s helix (README).
     """
 

@@ -1,0 +1,162 @@
+"""Controller telemetry: what a controller reports after each call becomes a series of the
+result, row for row; the reaching time is read from its "s"; bad telemetry is refused."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import armftc
+from armftc.controllers import ARMFTC, RISE, Controller, KnownParameterFTC
+from armftc.runner import controller_telemetry
+
+DT = 1e-3
+
+
+class Recorder:
+    """Wraps a controller and keeps a copy of its telemetry after every call."""
+
+    def __init__(self, inner):
+        self.inner, self.seen = inner, []
+        self.name = inner.name
+
+    def reset(self):
+        self.inner.reset()
+        self.seen = []
+
+    def telemetry(self):
+        return self.inner.telemetry()
+
+    def __call__(self, t, state, ref):
+        tau = self.inner(t, state, ref)
+        self.seen.append({k: np.array(v, dtype=float) for k, v in self.inner.telemetry().items()})
+        return tau
+
+
+def _run(ctrl, duration=0.05, **kw):
+    return armftc.simulate(armftc.SimplifiedPlant(dt=DT), ctrl, armftc.Helix(), duration,
+                           disturbance=armftc.PaperDisturbance(), eta0=(0.0, 1.0, 0.0, 0.0),
+                           **kw)
+
+
+@pytest.mark.parametrize("make, keys", [
+    (ARMFTC, {"s": (4,), "phi_hat": (32,), "integral": (4,)}),
+    (KnownParameterFTC, {"s": (4,), "phi_hat": (32,), "integral": (4,)}),
+    (RISE, {"s": (4,), "integral": (4,)}),
+])
+def test_series_are_the_values_after_each_call(make, keys):
+    rec = Recorder(make())
+    r = _run(rec)
+    assert {k: v.shape[1:] for k, v in r.telemetry.items()} == keys
+    assert len(rec.seen) == r.n == 50
+    for key in keys:
+        np.testing.assert_array_equal(r.telemetry[key], np.array([s[key] for s in rec.seen]))
+    # the values are the controller's own states, not copies of one another
+    inner = rec.inner
+    np.testing.assert_array_equal(r.telemetry["s"][-1], inner.s)
+    np.testing.assert_array_equal(r.telemetry["integral"][-1], inner.integral)
+    if "phi_hat" in keys:
+        np.testing.assert_array_equal(r.telemetry["phi_hat"][-1], inner.phi_hat)
+        assert r.phi_hat is r.telemetry["phi_hat"]
+    assert r.s is r.telemetry["s"]
+    assert np.any(r.telemetry["integral"][-1] != 0) and np.any(r.telemetry["s"][-1] != 0)
+
+
+def test_controller_methods_report_their_states():
+    a = ARMFTC()
+    assert set(a.telemetry()) == {"s", "phi_hat", "integral"}
+    assert a.telemetry()["phi_hat"] is a.phi_hat and a.telemetry()["integral"] is a.integral
+    r = RISE()
+    assert set(r.telemetry()) == {"s", "integral"} and r.telemetry()["integral"] is r.integral
+
+    class Mine(Controller):
+        name = "mine"
+
+        def __call__(self, t, state, ref):
+            self.s = ref.eta - state.eta
+            return np.zeros(4)
+
+    m = Mine()
+    assert set(m.telemetry()) == {"s"} and m.telemetry()["s"] is m.s
+
+
+def test_trimmed_keeps_only_the_filled_rows_of_the_telemetry():
+    r = _run(ARMFTC())
+    r.n = 20
+    t = r.trimmed()
+    assert t.telemetry["phi_hat"].shape == (20, 32)
+    np.testing.assert_array_equal(t.telemetry["s"], r.telemetry["s"][:20])
+    assert t.telemetry["s"] is not r.telemetry["s"]
+
+
+class Decaying:
+    """telemetry s = exp(-t) [1, 0, 0, 0] and an extra scalar key."""
+
+    name = "decay"
+
+    def reset(self):
+        self.t = 0.0
+
+    def telemetry(self):
+        return {"s": np.array([math.exp(-self.t), 0.0, 0.0, 0.0]), "clock": self.t}
+
+    def __call__(self, t, state, ref):
+        self.t = t
+        return np.zeros(4)
+
+
+def test_reaching_time_is_read_from_the_telemetry_s():
+    r = _run(Decaying(), duration=4.0, control_dt=0.01)
+    # exp(-t) <= 0.05 from t = ln 20 = 2.996 s on: the first control instant after it, 3.00
+    assert r.metrics["reaching_time_s"] == pytest.approx(3.0)
+    assert r.telemetry["clock"].shape == (400,)
+    np.testing.assert_allclose(r.telemetry["clock"], r.t)
+
+
+def test_without_telemetry_nothing_is_recorded():
+    class Zero:
+        name = "zero"
+
+        def reset(self):
+            pass
+
+        def __call__(self, t, state, ref):
+            return np.zeros(4)
+
+    r = _run(Zero())
+    assert r.telemetry == {} and r.phi_hat is None
+    assert r.s.shape == (50, 4) and np.all(np.isnan(r.s))
+    assert r.metrics["reaching_time_s"] is None
+    assert controller_telemetry(Zero()) == {}
+
+
+class Bad(Decaying):
+    def __init__(self, out):
+        self.out = out
+
+    def telemetry(self):
+        return self.out(self.t)
+
+
+@pytest.mark.parametrize("out, match", [
+    (lambda t: [1.0, 2.0], "dict"),
+    (lambda t: {"a/b": 1.0}, "without '/'"),
+    (lambda t: {"": 1.0}, "non-empty"),
+    (lambda t: {3: 1.0}, "string"),
+    (lambda t: {"x": "high"}, "not numeric"),
+])
+def test_malformed_telemetry_is_refused_before_the_run(out, match):
+    with pytest.raises(ValueError, match=match):
+        _run(Bad(out))
+
+
+@pytest.mark.parametrize("out, match", [
+    (lambda t: {"x": np.zeros(2 if t < 0.02 else 3)}, r"telemetry\['x'\] changed shape"),
+    (lambda t: {"x": 0.0} if t < 0.02 else {"y": 0.0}, "keys changed"),
+])
+def test_telemetry_that_changes_during_the_run_stops_it(out, match):
+    with pytest.raises(ValueError, match=match) as info:
+        _run(Bad(out))
+    assert "t = 0.02" in "".join(getattr(info.value, "__notes__", []))

@@ -1,0 +1,148 @@
+"""The vehicle description: one compiled model with the parameters written in, placed from a
+pose in either joint layout, handed unchanged to the plant; model names resolve inside the
+package only."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+import armftc
+from armftc.assets import MODELS_DIR, model_path
+from armftc.params import AUVParams
+from armftc.plants.mujoco import MujocoPlant
+from armftc.vehicle import Vehicle
+
+
+def _quat(roll, pitch, yaw):
+    q = np.empty(4)
+    mujoco.mju_euler2Quat(q, [roll, pitch, yaw], "XYZ")
+    return q
+
+
+def test_default_vehicles_and_their_layouts():
+    six, four = Vehicle.load(), Vehicle.load(dof=4)
+    assert six.path == MODELS_DIR / "auv.xml" and six.layout == "free"
+    assert four.path == MODELS_DIR / "auv_4dof.xml" and four.layout == "slides+yaw"
+    assert six.body == "auv" and six.body_id == six.model.body("auv").id
+    assert six.joint_types() == [int(mujoco.mjtJoint.mjJNT_FREE)]
+    assert armftc.Vehicle is Vehicle
+
+
+def test_parameters_are_written_into_the_model():
+    p = AUVParams(mass=120.0, inertia=(11.0, 31.0, 41.0), cg=(0.01, -0.02, -0.1),
+                  gravity=9.7)
+    v = Vehicle.load(params=p)
+    b = v.model.body("auv")
+    assert v.params is p
+    assert b.mass[0] == 120.0
+    np.testing.assert_array_equal(b.inertia, [11.0, 31.0, 41.0])
+    np.testing.assert_array_equal(b.ipos, [0.01, -0.02, -0.1])
+    np.testing.assert_array_equal(b.iquat, [1, 0, 0, 0])
+    np.testing.assert_array_equal(v.model.opt.gravity, [0, 0, -9.7])
+
+
+@pytest.mark.parametrize("dof", [6, 4])
+def test_set_pose_places_the_body(dof):
+    v = Vehicle.load(dof=dof)
+    d = mujoco.MjData(v.model)
+    pos, q = np.array([1.5, -2.0, 0.7]), _quat(0.3, -0.2, 2.5)
+    v.set_pose(d, pos, q)
+    mujoco.mj_kinematics(v.model, d)
+    np.testing.assert_allclose(d.xpos[v.body_id], pos, atol=1e-12)
+    # the 4-DOF layout keeps the yaw only (roll and pitch are not its degrees of freedom)
+    want = q if dof == 6 else _quat(0.0, 0.0, 2.5)
+    got = d.xquat[v.body_id]
+    assert abs(abs(got @ want) - 1.0) < 1e-12
+
+
+def test_set_pose_4dof_yaw_beyond_pi_and_identity():
+    v = Vehicle.load(dof=4)
+    d = mujoco.MjData(v.model)
+    for yaw in (0.0, -3.0, 3.1):
+        v.set_pose(d, [0, 0, 0], [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
+        assert d.qpos[3] == pytest.approx(yaw, abs=1e-12)
+
+
+def _write(tmp_path, body_xml, name="v.xml"):
+    p = tmp_path / name
+    p.write_text(f"<mujoco><worldbody>{body_xml}</worldbody></mujoco>")
+    return p
+
+
+def test_other_layouts_are_refused_where_a_pose_is_needed(tmp_path):
+    hinge = _write(tmp_path, "<body name='auv'><joint type='hinge'/><geom size='0.1'/></body>")
+    v = Vehicle.load(hinge)
+    assert v.layout is None
+    with pytest.raises(ValueError, match="free joint"):
+        v.set_pose(mujoco.MjData(v.model), [0, 0, 0], [1, 0, 0, 0])
+    with pytest.raises(ValueError, match="one free joint"):
+        MujocoPlant(vehicle=v)
+    tilted = _write(tmp_path, "<body name='auv'><joint type='slide' axis='1 0 0'/>"
+                    "<joint type='slide' axis='0 1 0'/><joint type='slide' axis='0 0 1'/>"
+                    "<joint type='hinge' axis='0 1 0'/><geom size='0.1'/></body>", "t.xml")
+    assert Vehicle.load(tilted).layout is None  # the hinge is not a yaw hinge
+
+
+def test_bad_input(tmp_path):
+    with pytest.raises(ValueError, match="dof"):
+        Vehicle.load(dof=5)
+    with pytest.raises(ValueError, match="AUVParams"):
+        Vehicle.load(params={"mass": 1})
+    with pytest.raises(ValueError, match="not found"):
+        Vehicle.load("nope.xml")
+    with pytest.raises(ValueError, match="no body named 'auv'"):
+        Vehicle.load(_write(tmp_path, "<body name='x'><freejoint/><geom size='0.1'/></body>"))
+    bad = tmp_path / "bad.xml"
+    bad.write_text("<mujoco><worldbody><body name='auv'>")
+    with pytest.raises(ValueError, match="bad.xml"):
+        Vehicle.load(bad)
+
+
+def test_plant_simulates_a_copy_of_the_vehicle_and_matches_model_path():
+    v = Vehicle.load()
+    a = MujocoPlant(vehicle=v, dt=2e-3)
+    b = MujocoPlant(model_path="auv.xml", dt=2e-3)
+    assert a.vehicle is v and a.model is not v.model
+    assert v.model.opt.timestep == 1e-3 and a.model.opt.timestep == 2e-3  # the MJCF's, kept
+    tau = np.array([40.0, -20.0, 10.0, 3.0])
+    for plant in (a, b):
+        plant.reset(eta=(0.0, 1.0, 0.0, 0.3))
+        for _ in range(200):
+            plant.step(tau)
+    np.testing.assert_array_equal(a.state_vector(), b.state_vector())
+    with pytest.raises(ValueError, match="either vehicle"):
+        MujocoPlant(vehicle=v, params=AUVParams())
+    with pytest.raises(ValueError, match="either vehicle"):
+        MujocoPlant(vehicle=v, model_path="auv.xml")
+    with pytest.raises(ValueError, match="Vehicle"):
+        MujocoPlant(vehicle="auv.xml")
+    with pytest.raises(ValueError, match="slide"):
+        MujocoPlant(vehicle=v, dof=4)
+    assert MujocoPlant(vehicle=Vehicle.load(dof=4), dof=4).name == "mujoco-4dof"
+
+
+def test_vehicle_parameters_reach_the_plant():
+    p = AUVParams(mass=150.0)
+    plant = MujocoPlant(vehicle=Vehicle.load(params=p))
+    assert plant.params is p and plant.model.body("auv").mass[0] == 150.0
+
+
+def test_bare_model_names_resolve_inside_the_package_only(tmp_path, monkeypatch):
+    """An auv.xml in the working directory does not shadow the package's model; a path with
+    a folder part (./auv.xml) is the user's file."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "auv.xml").write_text("<mujoco/>")
+    assert model_path("auv.xml") == (MODELS_DIR / "auv.xml").resolve()
+    assert model_path("./auv.xml") == (tmp_path / "auv.xml").resolve()
+    assert model_path(tmp_path / "auv.xml") == (tmp_path / "auv.xml").resolve()
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "hull.xml").write_text("<mujoco/>")
+    assert model_path("sub/hull.xml") == (tmp_path / "sub" / "hull.xml").resolve()
+    with pytest.raises(ValueError, match="not found"):
+        model_path("hull.xml")     # bare: looked for in the package, not here
+    with pytest.raises(ValueError, match="not found"):
+        model_path("sub")          # a folder is not a model file
