@@ -79,32 +79,43 @@ THRUST_AXES = ("X", "Y", "Z", "N")
 
 _DESIRED_COLOR = (80, 200, 255)
 _ACTUAL_COLOR = (255, 140, 0)
+# Series colours live in the blueprint (view overrides), the series names in the data.
+_COMMAND_COLORS = [(90, 160, 255), (255, 120, 40)]   # commanded, applied
 _LIMIT_COLOR = (150, 150, 150)
+_AXIS_COLORS = [(230, 60, 60), (60, 180, 75), (60, 110, 230), (200, 120, 230)]  # x y z psi
 
 
 # ----------------------------------------------------------------------------- blueprint
 def make_blueprint(*, telemetry=(), has_video: bool = False) -> rrb.Blueprint:
     """The default layout: 3-D scene, camera and metrics on the left; tracking error, ||s||,
     thrust, the controller's telemetry (one tab per key of ``telemetry``, a dict or a
-    sequence of key names), attitude and disturbance on the right."""
+    sequence of key names), attitude and disturbance on the right. Series colours are view
+    overrides here (commanded blue, applied orange, limits grey; x, y, z, psi red, green,
+    blue, violet); the series names are logged with the data."""
     keys = list(telemetry)
     left: list = [rrb.Spatial3DView(origin=WORLD, name="scene")]
     if has_video:
         left.append(rrb.Spatial2DView(origin=CAMERA, name="chase camera"))
     left.append(rrb.TextDocumentView(origin=METRICS, name="metrics"))
 
-    top = [rrb.TimeSeriesView(origin=ERROR, name="tracking error [m, rad]")]
+    top = [rrb.TimeSeriesView(origin=ERROR, name="tracking error [m, rad]", overrides={
+        f"{ERROR}/{a}": rr.SeriesLines(colors=[c]) for a, c in zip(AXES, _AXIS_COLORS)})]
     if "s" in keys:
         top.append(rrb.TimeSeriesView(origin=S_NORM, name="||s||"))
-    thrust = rrb.Tabs(*[rrb.TimeSeriesView(origin=f"{THRUST}/{a}", name=f"thrust {a}")
-                        for a in THRUST_AXES], name="thrust")
+    thrust = rrb.Tabs(*[rrb.TimeSeriesView(
+        origin=f"{THRUST}/{a}", name=f"thrust {a}", overrides={
+            f"{THRUST}/{a}": rr.SeriesLines(colors=_COMMAND_COLORS),
+            f"{THRUST}/{a}/limit": rr.SeriesLines(colors=[_LIMIT_COLOR] * 2, widths=[1.0] * 2)})
+        for a in THRUST_AXES], name="thrust")
     bottom: list = [thrust]
     if keys:  # phi_hat has 32 series: no legend
         bottom.append(rrb.Tabs(*[rrb.TimeSeriesView(
             origin=f"{CONTROLLER}/{k}", name=k,
             plot_legend=rrb.PlotLegend(visible=k != "phi_hat")) for k in keys],
             name="controller"))
-    bottom.append(rrb.Tabs(rrb.TimeSeriesView(origin=ATTITUDE, name="roll, pitch [rad]"),
+    bottom.append(rrb.Tabs(rrb.TimeSeriesView(origin=ATTITUDE, name="roll, pitch [rad]",
+                                              overrides={ATTITUDE: rr.SeriesLines(
+                                                  colors=_AXIS_COLORS[:2])}),
                            rrb.TimeSeriesView(origin=DISTURBANCE, name="disturbance"),
                            name="attitude / disturbance"))
     right = rrb.Vertical(rrb.Horizontal(*top), rrb.Grid(*bottom))
@@ -297,11 +308,9 @@ class RerunLogger:
         lim = np.asarray(result.tau_max, dtype=float)
         t_span = np.array([t0, t0 + float(result.duration)])
         for i, a in enumerate(THRUST_AXES):
-            self._log(f"{THRUST}/{a}", rr.SeriesLines(names=["commanded", "applied"],
-                                                      colors=[(90, 160, 255), (255, 120, 40)]),
+            self._log(f"{THRUST}/{a}", rr.SeriesLines(names=["commanded", "applied"]),
                       static=True)
-            self._log(f"{THRUST}/{a}/limit", rr.SeriesLines(names=["+max", "-max"],
-                                                            colors=[_LIMIT_COLOR] * 2),
+            self._log(f"{THRUST}/{a}/limit", rr.SeriesLines(names=["+max", "-max"]),
                       static=True)
             self._send(f"{THRUST}/{a}/limit", t_span,
                        rr.Scalars.columns(scalars=np.tile([lim[i], -lim[i]], (2, 1))))

@@ -332,10 +332,7 @@ class FrameRenderer:
         self._poses: list[np.ndarray] = []
         self._canvas: _Canvas | None = None
 
-        if configure_gl() is None:
-            self.vehicle = vehicle
-            self._unavailable(unavailable_reason() or "no OpenGL backend works")
-            return
+        backend = configure_gl()  # before this imports mujoco (armftc.gl)
         from armftc.vehicle import Vehicle
         self.vehicle = Vehicle.load() if vehicle is None else vehicle
         if not isinstance(self.vehicle, Vehicle):
@@ -352,6 +349,9 @@ class FrameRenderer:
         self._canvas_args = dict(vehicle=self.vehicle, width=self.width, height=self.height,
                                  camera=camera, quality=quality, rate=self.rate,
                                  segment_seconds=segment_seconds, crf=crf, preset=preset)
+        if backend is None:
+            self._unavailable(unavailable_reason() or "no OpenGL backend works")
+            return
         # Find out now whether frames can be made where they will be: a context here, or a
         # probe process like the workers (cached; configure_gl may have probed already).
         if self.workers == 0:

@@ -87,8 +87,9 @@ class Vehicle:
         path = model_path(DEFAULT_MODELS[dof] if model is None else model)
         m = _compile(path)
         b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body)
-        if b < 0:
-            raise ValueError(f"model {path} has no body named {body!r}")
+        if b <= 0:  # -1: none; 0: the world body, which cannot be the vehicle
+            raise ValueError(f"model {path} has no body named {body!r}"
+                             + (" other than the world" if b == 0 else ""))
         if m.body_simple[b]:
             # A body whose inertia the compiler took at the body frame (no <inertial>, e.g.
             # from its geoms) is compiled "simple": M's structure assumes that frame, and the

@@ -257,8 +257,13 @@ def test_blueprint_is_saved_with_the_recording(tmp_path, telemetry, has_video):
     reader = RrdReader(str(path))
     (store,) = reader.blueprints()
     views = set()  # (view class, origin) of every view the saved blueprint holds
+    colors = {}    # entity -> series colours set by a view override
     for chunk in reader.stream(store=store):
         batch = chunk.to_record_batch()
+        path = chunk.entity_path
+        if "/overrides/" in path and "SeriesLines:colors" in batch.schema.names:
+            entity = path.split("/overrides/", 1)[1].split("/visualizers/", 1)[0]
+            colors[entity] = batch.column("SeriesLines:colors").to_pylist()[0]
         if "ViewBlueprint:class_identifier" in batch.schema.names:
             kind, origin = (batch.column(f"ViewBlueprint:{c}").to_pylist()[0][0]
                             for c in ("class_identifier", "space_origin"))
@@ -272,6 +277,11 @@ def test_blueprint_is_saved_with_the_recording(tmp_path, telemetry, has_video):
     if has_video:
         expected.add(("2D", CAMERA))
     assert views == expected
+    # styling through the blueprint: commanded / applied thrust in two colours, limits grey
+    for a in "XYZN":
+        assert len(set(colors[f"{THRUST}/{a}"])) == 2
+        assert colors[f"{THRUST}/{a}/limit"] == [0x969696FF] * 2
+    assert len({colors[f"{ERROR}/{a}"][0] for a in ("x", "y", "z", "psi")}) == 4
 
 
 def test_reference_gives_the_full_desired_path_at_start(tmp_path):

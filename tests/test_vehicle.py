@@ -96,10 +96,36 @@ def test_bad_input(tmp_path):
         Vehicle.load("nope.xml")
     with pytest.raises(ValueError, match="no body named 'auv'"):
         Vehicle.load(_write(tmp_path, "<body name='x'><freejoint/><geom size='0.1'/></body>"))
+    with pytest.raises(ValueError, match="other than the world"):
+        Vehicle.load(body="world")
     bad = tmp_path / "bad.xml"
     bad.write_text("<mujoco><worldbody><body name='auv'>")
     with pytest.raises(ValueError, match="bad.xml"):
         Vehicle.load(bad)
+
+
+def test_a_compiler_error_without_text_is_named_by_its_type(monkeypatch):
+    import types
+
+    import armftc.vehicle as vehicle_module
+
+    def fail(path):
+        raise ValueError("")
+
+    fake = types.SimpleNamespace(MjModel=types.SimpleNamespace(from_xml_path=fail))
+    monkeypatch.setattr(vehicle_module, "mujoco", fake)
+    with pytest.raises(ValueError, match=r"could not load MJCF model .*auv\.xml: ValueError$"):
+        Vehicle.load()
+
+
+def test_a_vehicle_body_of_another_name(tmp_path):
+    p = _write(tmp_path, "<body name='float'><geom size='0.2'/></body>"
+                         "<body name='sub' pos='1 0 0'><freejoint/><geom size='0.1'/></body>")
+    v = Vehicle.load(p, body="sub")
+    assert v.body == "sub" and v.body_id == v.model.body("sub").id and v.layout == "free"
+    assert v.model.body("sub").mass[0] == v.params.mass
+    assert v.model.body("float").mass[0] != v.params.mass
+    assert repr(v) == f"Vehicle({str(p.resolve())!r}, body='sub', layout='free')"
 
 
 def test_plant_simulates_a_copy_of_the_vehicle_and_matches_model_path():
