@@ -109,16 +109,17 @@ def _main(argv: list[str] | None) -> int:
     import armftc
     from armftc.controllers import make_controller, parse_gains
     from armftc.metrics import format_table
-
-    params = armftc.AUVParams()
     from armftc.runner import controller_telemetry
     from armftc.vehicle import Vehicle
 
+    params = armftc.AUVParams()
     # One vehicle, for the plant, the recording's hull and the frames.
     vehicle = Vehicle.load(_model_arg(args.model), params=params,
                            dof=4 if args.plant == "mujoco-4dof" else 6)
-    extra = {} if args.plant == "simplified" else {"vehicle": vehicle}
-    plant = armftc.make_plant(args.plant, params if not extra else None, dt=args.dt, **extra)
+    if args.plant == "simplified":      # the numpy model; the vehicle is drawn only
+        plant = armftc.make_plant("simplified", params, dt=args.dt)
+    else:
+        plant = armftc.make_plant(args.plant, dt=args.dt, vehicle=vehicle)
     controller = make_controller(args.controller, params, gains=parse_gains(args.gain))
     reference = armftc.Helix()
     disturbance = armftc.make_disturbance(args.disturbance)
