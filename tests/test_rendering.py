@@ -145,6 +145,11 @@ def test_video_stream_on_sim_time_with_exact_count(tmp_path, workers):
         direct = single.render(r.position[k], r.quat[k]).astype(float)
     mse = np.mean((frames[9].astype(float) - direct) ** 2)
     assert 10 * np.log10(255 ** 2 / mse) > 30.0
+    import shutil
+    if shutil.which("rerun"):  # Rerun's own reader accepts the file
+        p = subprocess.run(["rerun", "rrd", "verify", str(path)], capture_output=True,
+                           text=True, timeout=60)
+        assert p.returncode == 0, p.stderr
 
 
 @needs_gl
