@@ -24,7 +24,8 @@ Entity paths (the constants below; values per row unless marked static):
                              component, named <key>[i]
   attitude                   [roll, pitch], rad
   disturbance                body-frame [X, Y, Z, N] of the disturbance
-  metrics                    TextDocument (markdown) written at the end
+  metrics                    TextDocument (markdown) written at the end, headed by the
+                             run's outcome (armftc.outcome: tracked, capsized, ...)
   error_message              TextDocument, only when the run failed
   camera/chase               H.264 VideoStream of :class:`armftc.rendering.FrameRenderer`
 
@@ -53,6 +54,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from armftc.metrics import AXES, format_table
+from armftc.outcome import OutcomeThresholds, classify
 
 __all__ = ["RerunLogger", "make_blueprint", "open_recording", "metrics_markdown",
            "read_recording", "read_video_stream", "TIMELINE", "VEHICLE", "DESIRED_PATH", "ACTUAL_PATH", "ERROR",
@@ -210,9 +212,13 @@ def _num(v) -> str:
     return str(v)
 
 
-def metrics_markdown(metrics: dict, error: str | None = None) -> str:
-    """A markdown document of a run's metrics (and its error, if it failed)."""
+def metrics_markdown(metrics: dict, error: str | None = None,
+                     outcome: str | None = None) -> str:
+    """A markdown document of a run's metrics (and its error, if it failed); ``outcome``:
+    a line (:meth:`armftc.outcome.Outcome.summary`) shown at the top."""
     lines = ["# Run", ""]
+    if outcome:
+        lines += [f"**Outcome:** {outcome}", ""]
     if error:
         lines += [f"**Run failed:** `{error}`", ""]
     else:
@@ -242,10 +248,12 @@ class RerunLogger:
       trail_period: simulated seconds between updates of the flown path line.
       reference: optional ``reference(t)``; when given, the full desired path is logged at
         the start (else at the end, from the rows).
+      thresholds: :class:`~armftc.outcome.OutcomeThresholds` of the run's outcome, which
+        ``on_end`` computes (kept as ``self.outcome``) and writes at the top of ``metrics``.
     """
 
     def __init__(self, *, decimation: int = 1, chunk_rows: int = 1000, vehicle=None,
-                 trail_period: float = 0.2, reference=None):
+                 trail_period: float = 0.2, reference=None, thresholds=None):
         for name, v in (("decimation", decimation), ("chunk_rows", chunk_rows)):
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
                 raise ValueError(f"{name}: expected an integer >= 1, got {v!r}")
@@ -261,6 +269,11 @@ class RerunLogger:
         self.chunk_rows = int(chunk_rows)
         self.trail_period = float(trail_period)
         self.reference = reference
+        if thresholds is not None and not isinstance(thresholds, OutcomeThresholds):
+            raise ValueError(f"thresholds: expected OutcomeThresholds or None, got "
+                             f"{type(thresholds).__name__}")
+        self.thresholds = thresholds
+        self.outcome = None     # the Outcome of the last run, set by on_end
         self.vehicle = Vehicle.load() if vehicle is None else vehicle
         self._hull = hull_shapes(self.vehicle)  # validated now, before a run opens anything
         self._sent = 0          # next row index (a multiple of decimation) not yet sent
@@ -288,6 +301,7 @@ class RerunLogger:
         self._sent = 0
         self._pending = 0
         self.rows_sent = 0
+        self.outcome = None
         t0 = float(plant.t)
         self._t0 = t0
         self._trail_next = t0
@@ -398,7 +412,9 @@ class RerunLogger:
                     pts = np.vstack([pts, result.eta_d[n - 1, :3]])
                 self._log_desired(pts)
             msg = result.error or (None if error is None else f"{type(error).__name__}: {error}")
-            self._log(METRICS, rr.TextDocument(metrics_markdown(result.metrics, msg),
+            self.outcome = classify(result, error, self.thresholds)
+            self._log(METRICS, rr.TextDocument(metrics_markdown(result.metrics, msg,
+                                                                self.outcome.summary()),
                                                media_type=rr.MediaType.MARKDOWN), static=True)
             if msg:
                 self._log(ERROR_MESSAGE, rr.TextDocument(

@@ -216,14 +216,15 @@ def test_console_scripts_are_the_scenarios():
     """The installed entry points are the functions the scenario scripts call."""
     from importlib.metadata import entry_points
 
-    from armftc.apps import compare, figures, helix
+    from armftc.apps import compare, figures, helix, robustness
     eps = {ep.name: ep for ep in entry_points(group="console_scripts")
            if ep.name.startswith("armftc-")}
     assert {n: eps[n].load() for n in eps} == {"armftc-helix": helix.cli,
                                                "armftc-compare": compare.cli,
-                                               "armftc-figures": figures.cli}
+                                               "armftc-figures": figures.cli,
+                                               "armftc-robustness": robustness.cli}
     for script, module in (("helix.py", "helix"), ("compare.py", "compare"),
-                           ("paper_figures.py", "figures")):
+                           ("paper_figures.py", "figures"), ("robustness.py", "robustness")):
         text = (ROOT / "scenarios" / script).read_text()
         assert f"from armftc.apps.{module} import cli" in text
 
@@ -244,5 +245,7 @@ def test_wheel_ships_the_models_and_the_entry_points(tmp_path):
     ep = next(n for n in names if n.endswith("entry_points.txt"))
     text = zipfile.ZipFile(wheel).read(ep).decode()
     for cmd in ("armftc-helix = armftc.apps.helix:cli", "armftc-compare = armftc.apps.compare:cli",
-                "armftc-figures = armftc.apps.figures:cli"):
+                "armftc-figures = armftc.apps.figures:cli",
+                "armftc-robustness = armftc.apps.robustness:cli"):
         assert cmd in text
+    assert "armftc/campaign/execute.py" in names

@@ -17,25 +17,12 @@ import argparse
 import json
 import os
 import sys
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from armftc.cli import positive_float, positive_int, run_main
 
 PLANTS = ("simplified", "mujoco-4dof", "mujoco")
 CONTROLLERS = ("known", "armftc", "rise")
-
-
-def _run(job):
-    plant_name, controller_name, duration, dt, disturbance = job
-    import armftc
-    from armftc.controllers import make_controller
-
-    plant = armftc.make_plant(plant_name, dt=dt)
-    result = armftc.simulate(plant, make_controller(controller_name), armftc.Helix(), duration,
-                             disturbance=armftc.make_disturbance(disturbance),
-                             eta0=(0.0, 1.0, 0.0, 0.0))
-    return result.metrics
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -50,17 +37,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, default=None, help="write all metrics here")
     args = parser.parse_args(argv)
 
-    from armftc.controllers import make_controller
+    from armftc.campaign.execute import run_campaign
+    from armftc.campaign.spec import CampaignSpec
     from armftc.metrics import format_table
 
-    for name in args.controllers:  # fail fast, before any simulation
-        make_controller(name)
     if args.json is not None and not args.json.resolve().parent.is_dir():
         raise ValueError(f"--json: directory {str(args.json.parent)!r} does not exist")
-    jobs = [(p, c, args.duration, args.dt, args.disturbance)
-            for p in args.plants for c in args.controllers]
-    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        rows = list(pool.map(_run, jobs))
+    # the nominal case of a campaign: one draw, no uncertainty (armftc.campaign)
+    spec = CampaignSpec(name="compare", draws=1, duration=args.duration, dt=args.dt,
+                        grid={"plant": args.plants, "controller": args.controllers,
+                              "disturbance": [args.disturbance]})
+    result = run_campaign(spec, None, workers=args.jobs, chunk_runs=1)
+    rows = []
+    for r in result.rows:
+        m = json.loads(r["metrics_json"])
+        m.update({k: r[k] for k in ("wall_time_s", "realtime_factor")})
+        rows.append(m)
     print(f"helix, {args.duration:g} s, disturbance {args.disturbance}, dt {args.dt:g} s")
     print(format_table(rows))
     if any(r["plant"] == "mujoco" for r in rows):

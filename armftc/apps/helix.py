@@ -7,7 +7,9 @@
 (``python scenarios/helix.py`` is the same command.)
 
 Writes a Rerun recording (default helix.rrd; replay with ``rerun helix.rrd``), prints a
-metrics table, and optionally a JSON file of the metrics (``--metrics``).
+metrics table and the run's outcome in one line (tracked, degraded, capsized, diverged;
+:mod:`armftc.outcome`), and optionally a JSON file of the metrics with the outcome
+(``--metrics``).
 """
 
 from __future__ import annotations
@@ -109,6 +111,7 @@ def _main(argv: list[str] | None) -> int:
     import armftc
     from armftc.controllers import make_controller, parse_gains
     from armftc.metrics import format_table
+    from armftc.outcome import classify
     from armftc.runner import controller_telemetry
     from armftc.vehicle import Vehicle
 
@@ -158,6 +161,8 @@ def _main(argv: list[str] | None) -> int:
                                  observers=observers, recording=rec)
     except armftc.SimulationDivergedError as exc:
         print(f"{_prog()}: {exc}", file=sys.stderr)
+        if logger.outcome is not None:  # classified by the logger's on_end
+            print(f"outcome: {logger.outcome.summary()}", flush=True)
         _print_replay(args)
         return 1
     except KeyboardInterrupt:
@@ -177,8 +182,11 @@ def _main(argv: list[str] | None) -> int:
               + ("" if renderer.available else " (no GL backend: ran without frames)"))
     print()
     print(format_table([result.metrics]))
+    outcome = logger.outcome or classify(result)
+    print(f"outcome: {outcome.summary()}")
     if args.metrics is not None:
-        args.metrics.write_text(json.dumps(result.metrics, indent=2) + "\n")
+        args.metrics.write_text(json.dumps({**result.metrics, **outcome.as_dict()},
+                                           indent=2) + "\n")
         print(f"metrics written to {args.metrics}")
     _print_replay(args)
     return 0

@@ -1,0 +1,183 @@
+"""One run of a campaign, rebuilt from the spec and its index alone: the drawn vehicle for
+the plant, the nominal one for the controller, and the row it leaves in the results."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+
+import numpy as np
+
+from armftc.campaign.spec import CampaignSpec, RunSpec
+
+__all__ = ["RunSetup", "build_run", "run_one", "KeepResult", "row_columns", "METRIC_COLUMNS", "WALL_KEYS"]
+
+_AXES = ("x", "y", "z", "psi")
+_THRUST = ("X", "Y", "Z", "N")
+#: metrics key -> suffixes of its per-axis columns (None: a scalar)
+_METRICS = {
+    "rms_error": _AXES, "rms_error_tail": _AXES, "max_abs_error": _AXES,
+    "saturation_fraction": _THRUST, "control_effort": _THRUST,
+    "max_abs_roll_pitch_rad": ("roll", "pitch"),
+    "reaching_time_s": None, "duration_s": None, "wall_time_s": None,
+    "realtime_factor": None,
+}
+#: the metric columns of a results row
+METRIC_COLUMNS = [f"{k}_{s}" for k, sfx in _METRICS.items() if sfx for s in sfx] + \
+    [k for k, sfx in _METRICS.items() if sfx is None] + ["tail_rms_xyz"]
+
+
+@dataclasses.dataclass
+class RunSetup:
+    """Everything :func:`armftc.simulate` needs for one run, plus what the row records."""
+
+    run: RunSpec
+    plant: object
+    controller: object
+    reference: object
+    disturbance: object
+    eta0: np.ndarray
+    nominal: object        # AUVParams the controller was given
+    drawn: object          # the Draw (armftc.campaign.uncertainty) the plant was built from
+    vehicle: object        # armftc.Vehicle of the MuJoCo plants (the drawn vehicle), or None
+
+
+def build_run(spec: CampaignSpec, index: int) -> RunSetup:
+    """Plant, controller, reference, disturbance and initial pose of run ``index``."""
+    import armftc
+    from armftc.controllers import make_controller
+
+    run = spec.run(index)
+    f = run.factors
+    nominal = spec.nominal(f)
+    level = float(f.get("uncertainty_level", 1.0))
+    rng = np.random.default_rng(np.random.SeedSequence([spec.seed, run.draw]))
+    drawn = spec.parsed_uncertainty().scaled(level).draw(nominal, rng)
+    plant_name = f["plant"]
+    vehicle = None
+    if plant_name == "simplified":
+        plant = armftc.make_plant("simplified", drawn.params, dt=spec.dt)
+    else:
+        vehicle = armftc.Vehicle.load(params=drawn.params,
+                                      dof=4 if plant_name == "mujoco-4dof" else 6)
+        plant = armftc.make_plant(plant_name, dt=spec.dt, vehicle=vehicle)
+    controller = make_controller(f["controller"], nominal)   # designed on the nominal vehicle
+    disturbance = armftc.make_disturbance(f.get("disturbance", "paper"))
+    if isinstance(disturbance, armftc.PaperDisturbance) and drawn.disturbance_scale != 1.0:
+        disturbance = dataclasses.replace(disturbance, amplitude=tuple(
+            drawn.disturbance_scale * a for a in disturbance.amplitude))
+    eta0 = np.asarray(spec.eta0, dtype=float) + drawn.eta0_offset
+    return RunSetup(run, plant, controller, spec.reference(f), disturbance, eta0, nominal,
+                    drawn, vehicle)
+
+
+class KeepResult:
+    """Observer that keeps the result, also of a run that raised."""
+
+    result = None
+
+    def on_start(self, plant, controller, result, recording=None):
+        self.result = result
+
+    def on_step(self, k, plant, result):
+        pass
+
+    def on_end(self, result, error):
+        self.result = result
+
+
+def _flatten(metrics: dict) -> dict:
+    out = {}
+    for key, sfx in _METRICS.items():
+        v = metrics.get(key)
+        if sfx is None:
+            out[key] = math.nan if v is None else float(v)
+        else:
+            vals = list(v) if isinstance(v, (list, tuple)) else [None] * len(sfx)
+            for s, x in zip(sfx, vals):
+                out[f"{key}_{s}"] = math.nan if x is None else float(x)
+    tail = [out[f"rms_error_tail_{a}"] for a in ("x", "y", "z")]
+    out["tail_rms_xyz"] = float(np.linalg.norm(tail))
+    return out
+
+
+#: Sampling period of the flown path kept in each row (s).
+PATH_PERIOD = 0.1
+
+
+def flown_path(result) -> list[float]:
+    """The flown path every PATH_PERIOD simulated seconds (rows 0, s, 2s, ...), flattened
+    [x0, y0, z0, x1, ...] (for the campaign recording)."""
+    stride = max(1, int(round(PATH_PERIOD / result.control_dt)))
+    return [float(v) for v in result.position[:result.n:stride].ravel()]
+
+
+def row_columns(spec: CampaignSpec) -> list[str]:
+    """The columns of every results row of ``spec``, in order."""
+    drawn = list(_drawn_values(spec))
+    return (["run", "point", "draw"] + [f"factor_{k}" for k in spec.factor_names]
+            + [f"drawn_{k}" for k in drawn] + METRIC_COLUMNS
+            + ["outcome", "outcome_t_s", "outcome_detail", "completed", "error",
+               "run_wall_s", "metrics_json", "path_xyz"])
+
+
+def _drawn_values(spec: CampaignSpec) -> tuple[str, ...]:
+    return spec.parsed_uncertainty().columns
+
+
+#: columns and metrics keys that hold wall-clock times (the only ones that vary between runs
+#: of the same spec)
+WALL_KEYS = ("wall_time_s", "wall_time_total_s", "realtime_factor", "run_wall_s")
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).splitlines()
+    return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
+
+
+def _factor_value(v):
+    return v if isinstance(v, (str, int, float, bool)) else json.dumps(v)
+
+
+def run_one(spec: CampaignSpec, index: int) -> dict:
+    """Run ``index`` of ``spec`` and its results row. A run that diverges or raises is a
+    row with that outcome (KeyboardInterrupt and SystemExit still propagate)."""
+    import armftc
+    from armftc.outcome import classify
+
+    c0 = time.perf_counter()
+    run = spec.run(index)
+    row = {"run": index, "point": run.point, "draw": run.draw}
+    row.update({f"factor_{k}": _factor_value(v) for k, v in run.factors.items()})
+    keep, error, setup = KeepResult(), None, None
+    try:
+        setup = build_run(spec, index)
+        row.update({f"drawn_{k}": float(v) for k, v in setup.drawn.values.items()})
+        armftc.simulate(setup.plant, setup.controller, setup.reference, spec.duration,
+                        disturbance=setup.disturbance, control_dt=spec.control_dt,
+                        eta0=setup.eta0, observers=[keep],
+                        reach_threshold=spec.reach_threshold)
+    except Exception as exc:  # noqa: BLE001 - a failed run is a row, not the campaign's end
+        error = exc
+    for k in _drawn_values(spec):
+        row.setdefault(f"drawn_{k}", math.nan)
+    result = keep.result
+    metrics = {} if result is None else dict(result.metrics)
+    row.update(_flatten(metrics))
+    if result is not None:
+        outcome = classify(result, error, spec.thresholds())
+        row.update(outcome=outcome.kind, outcome_t_s=math.nan if outcome.t is None
+                   else float(outcome.t), outcome_detail=outcome.detail or "")
+    else:
+        row.update(outcome="error", outcome_t_s=math.nan,
+                   outcome_detail=_one_line(error))
+    row["completed"] = bool(metrics.get("completed", False))
+    row["error"] = "" if error is None else _one_line(error)
+    row["run_wall_s"] = time.perf_counter() - c0
+    # the metrics as helix.py --metrics writes them, less the wall-clock ones (so that the
+    # same run gives the same text on any machine and any number of workers)
+    row["metrics_json"] = json.dumps({k: v for k, v in metrics.items() if k not in WALL_KEYS})
+    row["path_xyz"] = [] if result is None else flown_path(result)
+    return {k: row[k] for k in row_columns(spec)}

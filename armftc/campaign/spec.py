@@ -1,0 +1,299 @@
+"""What a campaign runs: a grid of factors times Monte Carlo draws, from TOML or a dict.
+
+A spec (TOML, read with the standard library's ``tomllib``)::
+
+    name = "paper-uncertain"
+    seed = 2022            # the campaign seed
+    draws = 100            # Monte Carlo draws per grid point
+    duration = 30.0        # simulated seconds per run
+    dt = 0.001             # plant step (control_dt: optional, a multiple of dt)
+
+    [grid]                 # the runs are the product of these lists, in this order
+    plant = ["simplified", "mujoco"]
+    controller = ["known", "armftc", "rise"]
+    disturbance = ["paper"]
+    # also: "bg" (m, CG below CB), "params.<AUVParams field>" (a value, or "params.<field>[i]"
+    # for one component), "helix.<Helix field>" and "uncertainty_level" (scales every
+    # half-width of [uncertainty])
+
+    [uncertainty]          # how the plant's vehicle differs from the nominal one
+    mass = {relative = 0.2}
+    added_mass = {relative = 0.2}
+
+    [outcome]              # thresholds of the outcome classes (armftc.outcome)
+    capsize_deg = 60.0
+
+Grid factors set the *nominal* vehicle and scenario, which the controller is designed on and
+given; the draws of ``[uncertainty]`` are the unknown part: only the plant sees them (the
+known-parameter controller gets the nominal phi_bar, so it no longer knows the truth).
+
+Run ``i`` is grid point ``i // draws`` and draw ``i % draws``. The draw's generator is
+``numpy.random.SeedSequence([seed, draw])``: every grid point meets the same ``draws``
+vehicles (common random numbers), so controllers and plants are compared on identical
+vehicles, and any run can be rebuilt alone from the spec and its index.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+import re
+import tomllib
+from pathlib import Path
+
+from armftc.params import AUVParams
+from armftc.references import Helix
+
+__all__ = ["CampaignSpec", "RunSpec", "load_spec", "GRID_FACTORS"]
+
+#: Grid factors that are not "params.*" or "helix.*".
+GRID_FACTORS = ("plant", "controller", "disturbance", "bg", "uncertainty_level")
+
+_TOP = {"name", "seed", "draws", "duration", "dt", "control_dt", "grid", "uncertainty",
+        "outcome", "eta0", "reach_threshold", "description"}
+_PARAM = re.compile(r"^params\.([a-z_]+)(?:\[(\d+)\])?$")
+_HELIX = re.compile(r"^helix\.([a-z_]+)$")
+_PARAM_FIELDS = {f.name for f in dataclasses.fields(AUVParams)}
+_HELIX_FIELDS = {f.name for f in dataclasses.fields(Helix)}
+
+
+@dataclasses.dataclass(frozen=True)
+class RunSpec:
+    """One run: its index, grid point number, draw number and the factor values."""
+
+    index: int
+    point: int
+    draw: int
+    factors: dict
+
+
+def _number(name, v, *, positive=False, integer=False, nonnegative=False):
+    ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    if integer:
+        ok = ok and isinstance(v, int)
+    if ok and positive:
+        ok = v > 0
+    if ok and nonnegative:
+        ok = v >= 0
+    if not ok:
+        want = ("an integer" if integer else "a finite number") + \
+               (" > 0" if positive else " >= 0" if nonnegative else "")
+        raise ValueError(f"campaign spec: {name}: expected {want}, got {v!r}")
+    return v
+
+
+@dataclasses.dataclass(frozen=True)
+class CampaignSpec:
+    """A campaign (see the module docstring). Build it with :meth:`from_dict` or
+    :func:`load_spec`; the constructor does the same checks."""
+
+    name: str = "campaign"
+    seed: int = 0
+    draws: int = 1
+    duration: float = 30.0
+    dt: float = 1e-3
+    control_dt: float | None = None
+    grid: dict = dataclasses.field(default_factory=lambda: {"plant": ["mujoco"],
+                                                            "controller": ["armftc"]})
+    uncertainty: dict = dataclasses.field(default_factory=dict)
+    outcome: dict = dataclasses.field(default_factory=dict)
+    eta0: tuple = (0.0, 1.0, 0.0, 0.0)
+    reach_threshold: float = 0.05
+    description: str = ""
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise ValueError(f"campaign spec: name: expected a non-empty string, got {self.name!r}")
+        _number("seed", self.seed, integer=True, nonnegative=True)
+        _number("draws", self.draws, integer=True, positive=True)
+        _number("duration", self.duration, positive=True)
+        _number("dt", self.dt, positive=True)
+        _number("reach_threshold", self.reach_threshold, positive=True)
+        if self.control_dt is not None:
+            _number("control_dt", self.control_dt, positive=True)
+            from armftc.runner import control_steps
+            control_steps(self.control_dt, self.dt)
+        eta0 = tuple(self.eta0) if isinstance(self.eta0, (list, tuple)) else ()
+        if len(eta0) != 4:
+            raise ValueError(f"campaign spec: eta0: expected 4 numbers [x, y, z, psi], got "
+                             f"{self.eta0!r}")
+        object.__setattr__(self, "eta0", tuple(float(_number("eta0", v)) for v in eta0))
+        if not isinstance(self.grid, dict):
+            raise ValueError("campaign spec: [grid]: expected a table of factor = [values]")
+        grid = {}
+        for key, values in self.grid.items():
+            if not isinstance(values, list) or not values:
+                raise ValueError(f"campaign spec: grid.{key}: expected a non-empty list of values")
+            grid[key] = list(values)
+        grid.setdefault("plant", ["mujoco"])
+        grid.setdefault("controller", ["armftc"])
+        object.__setattr__(self, "grid", grid)
+        for key, values in grid.items():
+            _check_factor(key, values)
+        # parse (and so validate) the tables now, before any run starts
+        self.parsed_uncertainty()
+        self.thresholds()
+        for point in range(self.n_points):
+            self.nominal(self.point_factors(point))
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_dict(cls, d: dict) -> "CampaignSpec":
+        if not isinstance(d, dict):
+            raise ValueError("campaign spec: expected a table")
+        unknown = sorted(set(d) - _TOP)
+        if unknown:
+            raise ValueError(f"campaign spec: unknown key {unknown[0]!r}; expected one of "
+                             f"{', '.join(sorted(_TOP))}")
+        return cls(**d)
+
+    def to_dict(self) -> dict:
+        """The spec as plain data (TOML/JSON), from which :meth:`from_dict` rebuilds it."""
+        d = dataclasses.asdict(self)
+        d["eta0"] = list(self.eta0)
+        if d["control_dt"] is None:
+            del d["control_dt"]
+        return d
+
+    def replace(self, **changes) -> "CampaignSpec":
+        return dataclasses.replace(self, **changes)
+
+    # ------------------------------------------------------------------ parsed parts
+    def parsed_uncertainty(self):
+        from armftc.campaign.uncertainty import Uncertainty
+        if not isinstance(self.uncertainty, dict):
+            raise ValueError("campaign spec: [uncertainty]: expected a table")
+        try:
+            return Uncertainty.from_table(self.uncertainty)
+        except ValueError as exc:
+            raise ValueError(f"campaign spec: [uncertainty]: {exc}") from None
+
+    def thresholds(self):
+        from armftc.outcome import OutcomeThresholds
+        if not isinstance(self.outcome, dict):
+            raise ValueError("campaign spec: [outcome]: expected a table")
+        try:
+            return OutcomeThresholds.from_table(self.outcome)
+        except ValueError as exc:
+            raise ValueError(f"campaign spec: [outcome]: {exc}") from None
+
+    # ------------------------------------------------------------------ runs
+    @property
+    def factor_names(self) -> list[str]:
+        return list(self.grid)
+
+    @property
+    def n_points(self) -> int:
+        return math.prod(len(v) for v in self.grid.values())
+
+    @property
+    def n_runs(self) -> int:
+        return self.n_points * self.draws
+
+    def point_factors(self, point: int) -> dict:
+        """Factor values of grid point ``point`` (row-major over the grid's keys in order)."""
+        if not 0 <= point < self.n_points:
+            raise ValueError(f"grid point {point} out of range 0..{self.n_points - 1}")
+        out = {}
+        for key, values in reversed(self.grid.items()):
+            point, j = divmod(point, len(values))
+            out[key] = values[j]
+        return dict(reversed(list(out.items())))
+
+    def run(self, index: int) -> RunSpec:
+        if isinstance(index, bool) or not isinstance(index, int) or \
+                not 0 <= index < self.n_runs:
+            raise ValueError(f"run {index!r}: expected an index in 0..{self.n_runs - 1}")
+        point, draw = divmod(index, self.draws)
+        return RunSpec(index, point, draw, self.point_factors(point))
+
+    def runs(self):
+        return (self.run(i) for i in range(self.n_runs))
+
+    def nominal(self, factors: dict) -> AUVParams:
+        """The nominal vehicle of a grid point: AUVParams with its params.* and bg factors."""
+        changes: dict = {}
+        for key, value in factors.items():
+            m = _PARAM.match(key)
+            if m:
+                field, idx = m.group(1), m.group(2)
+                if idx is None:
+                    changes[field] = value
+                else:
+                    base = list(changes.get(field, getattr(AUVParams(), field)))
+                    base[int(idx)] = value
+                    changes[field] = tuple(base)
+            elif key == "bg":
+                cg = list(changes.get("cg", AUVParams().cg))
+                cg[2] = -float(value)
+                changes["cg"] = tuple(cg)
+        try:
+            return dataclasses.replace(AUVParams(), **changes)
+        except (TypeError, ValueError) as exc:
+            msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise ValueError(f"campaign spec: grid: {msg}") from None
+
+    def reference(self, factors: dict) -> Helix:
+        kw = {m.group(1): v for k, v in factors.items() if (m := _HELIX.match(k))}
+        return Helix(**kw)
+
+
+def _check_factor(key: str, values: list) -> None:
+    from armftc.controllers import make_controller
+    from armftc.disturbances import _DISTURBANCES
+    from armftc.plants import PLANTS
+
+    where = f"campaign spec: grid.{key}"
+    if key == "plant":
+        for v in values:
+            if v not in PLANTS:
+                raise ValueError(f"{where}: unknown plant {v!r}; expected one of "
+                                 f"{', '.join(PLANTS)}")
+    elif key == "controller":
+        for v in values:
+            if not isinstance(v, str):
+                raise ValueError(f"{where}: expected controller names, got {v!r}")
+            try:
+                make_controller(v)
+            except ValueError as exc:
+                raise ValueError(f"{where}: {exc}") from None
+    elif key == "disturbance":
+        for v in values:
+            if v not in _DISTURBANCES:
+                raise ValueError(f"{where}: unknown disturbance {v!r}; expected one of "
+                                 f"{', '.join(_DISTURBANCES)}")
+    elif key in ("bg", "uncertainty_level"):
+        for v in values:
+            _number(f"grid.{key}", v, positive=key == "bg", nonnegative=True)
+    elif (m := _PARAM.match(key)):
+        if m.group(1) not in _PARAM_FIELDS:
+            raise ValueError(f"{where}: AUVParams has no field {m.group(1)!r}; expected one "
+                             f"of {', '.join(sorted(_PARAM_FIELDS))}")
+    elif (m := _HELIX.match(key)):
+        if m.group(1) not in _HELIX_FIELDS:
+            raise ValueError(f"{where}: Helix has no field {m.group(1)!r}; expected one of "
+                             f"{', '.join(sorted(_HELIX_FIELDS))}")
+        for v in values:
+            try:
+                Helix(**{m.group(1): v})
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"{where}: {exc}") from None
+    else:
+        raise ValueError(f"{where}: unknown factor; expected one of "
+                         f"{', '.join(GRID_FACTORS)}, params.<field>[i], helix.<field>")
+
+
+def load_spec(path: str | Path) -> CampaignSpec:
+    """Read a TOML campaign spec; ValueError (one line) for a missing or malformed file or a
+    bad spec."""
+    p = Path(path)
+    if not p.is_file():
+        raise ValueError(f"campaign spec {str(p)!r}: no such file")
+    try:
+        data = tomllib.loads(p.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"campaign spec {str(p)!r}: malformed TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"campaign spec {str(p)!r}: not a text file") from None
+    return CampaignSpec.from_dict(data)
