@@ -18,6 +18,7 @@ and orientation in either, which is how the renderer draws any plant's states.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import functools
 import math
@@ -41,8 +42,17 @@ _FREE, _SLIDES_AND_YAW = "free", "slides+yaw"
 
 
 def _compile(path: Path, *, not_simple: str | None = None) -> mujoco.MjModel:
-    """Compile ``path``; with ``not_simple``, through MjSpec with that body's "simple" flag
-    off, so that an inertial frame moved off the body frame after compiling stays valid."""
+    """A fresh copy of the compiled ``path`` (see :func:`_compiled`)."""
+    st = path.stat()
+    return copy.copy(_compiled(str(path), st.st_mtime_ns, st.st_size, not_simple))
+
+
+@functools.lru_cache(maxsize=16)
+def _compiled(path: str, mtime_ns: int, size: int, not_simple: str | None) -> mujoco.MjModel:
+    """Compile ``path`` once per process and version of the file (a campaign loads the same
+    model for every run; compiling is most of the cost of a short run's setup); with
+    ``not_simple``, through MjSpec with that body's "simple" flag off, so that an inertial
+    frame moved off the body frame after compiling stays valid."""
     try:
         if not_simple is None:
             return mujoco.MjModel.from_xml_path(str(path))

@@ -34,6 +34,8 @@ def main(argv=None) -> int:
         "grid": {"plant": ["mujoco"], "controller": ["armftc"]},
         "uncertainty": {"mass": {"relative": 0.2}, "added_mass": {"relative": 0.2}}})
     with tempfile.TemporaryDirectory() as tmp:
+        # warm up: imports and the model's first compile are paid once per process
+        run_campaign(spec.replace(draws=1, duration=0.01), None, workers=0)
         t0 = time.perf_counter()
         res = run_campaign(spec, Path(tmp) / "serial", workers=0)
         wall = time.perf_counter() - t0

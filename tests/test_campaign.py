@@ -350,3 +350,15 @@ def test_campaign_recording_draws_each_run_in_its_outcome_colour(tmp_path, faili
     drawn = sorted(k for k in worst if k.endswith("/path"))
     expect = sorted(rows, key=lambda r: -r["tail_rms_xyz"])[:2]
     assert drawn == sorted(f"{run_entity(r)}/path" for r in expect)
+
+
+def test_the_shipped_specs_and_the_default_campaign_are_valid():
+    from armftc.apps.robustness import DEFAULT_SPEC
+
+    specs = sorted((ROOT / "scenarios" / "campaigns").glob("*.toml"))
+    assert {p.stem for p in specs} >= {"paper_uncertain", "stability_map"}
+    for p in specs:
+        spec = load_spec(p)
+        assert spec.n_runs >= 1 and spec.name == p.stem
+    default = CampaignSpec.from_dict(DEFAULT_SPEC)
+    assert default.n_runs == 60 and set(default.grid["controller"]) == {"known", "armftc", "rise"}

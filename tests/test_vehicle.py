@@ -114,6 +114,8 @@ def test_a_compiler_error_without_text_is_named_by_its_type(monkeypatch):
 
     fake = types.SimpleNamespace(MjModel=types.SimpleNamespace(from_xml_path=fail))
     monkeypatch.setattr(vehicle_module, "mujoco", fake)
+    vehicle_module._compiled.cache_clear()          # compile for real (with the fake) again
+    monkeypatch.setattr(vehicle_module, "copy", types.SimpleNamespace(copy=lambda m: m))
     with pytest.raises(ValueError, match=r"could not load MJCF model .*auv\.xml: ValueError$"):
         Vehicle.load()
 
@@ -126,6 +128,18 @@ def test_a_vehicle_body_of_another_name(tmp_path):
     assert v.model.body("sub").mass[0] == v.params.mass
     assert v.model.body("float").mass[0] != v.params.mass
     assert repr(v) == f"Vehicle({str(p.resolve())!r}, body='sub', layout='free')"
+
+
+def test_loads_are_independent_copies_and_see_a_changed_file(tmp_path):
+    """The compiled file is cached, but each load owns its model, and a new version of the
+    file is compiled again."""
+    a, b = Vehicle.load(), Vehicle.load(params=AUVParams(mass=20.0))
+    assert a.model is not b.model and a.model.body("auv").mass[0] == 10.0
+    p = _write(tmp_path, "<body name='auv'><freejoint/><geom size='0.1'/></body>")
+    assert Vehicle.load(p).model.ngeom == 1
+    p.write_text("<mujoco><worldbody><body name='auv'><freejoint/><geom size='0.1'/>"
+                 "<geom size='0.2' pos='1 0 0'/></body></worldbody></mujoco>")
+    assert Vehicle.load(p).model.ngeom == 2
 
 
 def test_plant_simulates_a_copy_of_the_vehicle_and_matches_model_path():

@@ -189,7 +189,8 @@ def _replay(argv) -> int:
     vehicle = setup.vehicle if setup.vehicle is not None else armftc.Vehicle.load(
         params=setup.drawn.params)
     keep = KeepResult()
-    observers = [keep, RerunLogger(decimation=10, reference=setup.reference, vehicle=vehicle)]
+    observers = [keep, RerunLogger(decimation=10, reference=setup.reference, vehicle=vehicle,
+                                   thresholds=spec.thresholds())]
     if args.render:
         from armftc.rendering import FrameRenderer
         observers.append(FrameRenderer(vehicle=vehicle, required=True))

@@ -96,9 +96,12 @@ def plot_outcome_vs_level(table, path: str | Path) -> Path:
     keys, plants, ctrls = _groups(table)
     level, outcome = _col(table, "factor_uncertainty_level"), _col(table, "outcome")
     levels = sorted(set(level))
-    fig, axes = plt.subplots(1, len(keys), figsize=(3.0 * len(keys), 3.0), sharey=True,
-                             squeeze=False)
-    for ax, key in zip(axes[0], keys):
+    rows_, cols_ = list(dict.fromkeys(k[0] for k in keys)), list(dict.fromkeys(k[1] for k in keys))
+    fig, axes = plt.subplots(len(rows_), len(cols_), figsize=(2.8 * len(cols_) + 1.2,
+                                                             2.4 * len(rows_)),
+                             sharex=True, sharey=True, squeeze=False)
+    for key in keys:
+        ax = axes[rows_.index(key[0])][cols_.index(key[1])]
         shares = []
         for lv in levels:
             idx = [j for j in range(len(level)) if (plants[j], ctrls[j]) == key and level[j] == lv]
@@ -106,10 +109,13 @@ def plot_outcome_vs_level(table, path: str | Path) -> Path:
         ax.stackplot(levels, np.array(shares).T, colors=[_COLORS[k] for k in OUTCOMES],
                      labels=OUTCOMES)
         ax.set_title(f"{key[0]} / {key[1]}", fontsize=9)
+    for ax in axes[-1]:
         ax.set_xlabel("uncertainty level")
-    axes[0][0].set_ylabel("share of runs")
-    axes[0][-1].legend(fontsize=7, loc="lower right")
-    fig.tight_layout()
+    for row in axes:
+        row[0].set_ylabel("share of runs")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=8, loc="center right")
+    fig.tight_layout(rect=(0, 0, 0.86, 1))
     path = Path(path)
     fig.savefig(path, dpi=110)
     plt.close(fig)
