@@ -5,6 +5,7 @@ package only."""
 from __future__ import annotations
 
 import math
+import os
 
 import mujoco
 import numpy as np
@@ -140,6 +141,14 @@ def test_loads_are_independent_copies_and_see_a_changed_file(tmp_path):
     p.write_text("<mujoco><worldbody><body name='auv'><freejoint/><geom size='0.1'/>"
                  "<geom size='0.2' pos='1 0 0'/></body></worldbody></mujoco>")
     assert Vehicle.load(p).model.ngeom == 2
+    # the same size, a new modification time: compiled again (geom size 0.2 -> 0.3)
+    p.write_text(p.read_text().replace("0.2", "0.3"))
+    assert Vehicle.load(p).model.geom_size[1][0] == pytest.approx(0.3)
+    # the same modification time, a new size: compiled again
+    st = p.stat()
+    p.write_text(p.read_text().replace("0.3", "0.35"))
+    os.utime(p, ns=(st.st_atime_ns, st.st_mtime_ns))
+    assert Vehicle.load(p).model.geom_size[1][0] == pytest.approx(0.35)
 
 
 def test_plant_simulates_a_copy_of_the_vehicle_and_matches_model_path():
