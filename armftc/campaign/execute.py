@@ -287,9 +287,10 @@ def run_campaign(spec: CampaignSpec, out: str | Path | None, *, workers: int | N
 
 
 def _execute(spec_dict, chunks, finished, *, backend, ray_address, workers, retries, state):
+    """Run ``chunks`` on the chosen engine, handing each chunk's rows to ``finished``."""
     if not chunks:
-        pass
-    elif backend == "ray":
+        return
+    if backend == "ray":
         from armftc.campaign.ray_backend import run_chunks
         state["retried"] = run_chunks(spec_dict, chunks, finished, address=ray_address,
                                       retries=retries)
