@@ -9,7 +9,7 @@ import sys
 from typing import Callable
 
 __all__ = ["positive_float", "nonnegative_float", "positive_int", "nonnegative_int", "run_main",
-           "UsageError"]
+           "prog_name", "UsageError"]
 
 
 class UsageError(ValueError):
@@ -54,9 +54,14 @@ def nonnegative_int(text: str) -> int:
     return _integer(text, strict=False)
 
 
+def prog_name(default: str = "armftc") -> str:
+    """The name the program was started by (``helix.py``, ``armftc-helix``), for messages."""
+    return sys.argv[0].rsplit("/", 1)[-1] if sys.argv and sys.argv[0] else default
+
+
 def run_main(main: Callable[[list[str] | None], int], argv: list[str] | None = None) -> int:
     """Call ``main(argv)``; a ValueError (bad input) becomes ``prog: error: ...`` and exit 2."""
-    prog = sys.argv[0].rsplit("/", 1)[-1] if sys.argv and sys.argv[0] else "armftc"
+    prog = prog_name()
     try:
         return main(argv)
     except ValueError as exc:

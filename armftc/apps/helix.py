@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 from armftc.cli import nonnegative_float, nonnegative_int, positive_float, positive_int, \
-    run_main
+    prog_name, run_main
 
 PLANTS = ("simplified", "mujoco-4dof", "mujoco")
 
@@ -200,9 +200,6 @@ def _model_arg(model: Path | None):
     return model.resolve() if model.is_file() else model
 
 
-def _prog() -> str:
-    return Path(sys.argv[0]).name if sys.argv and sys.argv[0] else "armftc-helix"
-
 
 def _timing_line(result, renderer) -> str:
     """Wall seconds: the whole run, the closed loop, the logger, and the renderer's time in
@@ -218,6 +215,10 @@ def _timing_line(result, renderer) -> str:
                      f"rendering {s['render']:.1f} s and encoding {s['encode']:.1f} s, "
                      f"{where})")
     return "wall time: " + ", ".join(parts)
+
+
+def _prog() -> str:
+    return prog_name("armftc-helix")
 
 
 def cli() -> None:

@@ -19,7 +19,7 @@ import json
 import sys
 from pathlib import Path
 
-from armftc.cli import nonnegative_int, positive_float, positive_int, run_main
+from armftc.cli import nonnegative_int, positive_float, positive_int, prog_name, run_main
 
 #: The campaign of ``armftc-robustness`` without a spec: three controllers on the numpy
 #: and the 6-DOF plants, 10 vehicles with +-20 % parameters, 20 s each (a few minutes).
@@ -53,9 +53,6 @@ def _run_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
-
-def _prog() -> str:
-    return Path(sys.argv[0]).name if sys.argv and sys.argv[0] else "armftc-robustness"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -220,6 +217,10 @@ def _replay(argv) -> int:
         print(f"metrics {'identical to' if same else 'DIFFERENT from'} the campaign's row")
     print(f"recording: {save}\n  replay:   rerun {save}")
     return 0
+
+
+def _prog() -> str:
+    return prog_name("armftc-robustness")
 
 
 def cli() -> None:
