@@ -12,7 +12,10 @@ from typing import Protocol
 
 import numpy as np
 
-__all__ = ["Disturbance", "PaperDisturbance", "NoDisturbance", "make_disturbance"]
+from armftc.engine import kernels
+
+__all__ = ["Disturbance", "PaperDisturbance", "NoDisturbance", "make_disturbance",
+           "compiled_disturbance"]
 
 
 class Disturbance(Protocol):
@@ -32,19 +35,27 @@ class PaperDisturbance:
     amplitude: tuple[float, float, float, float] = (20.0, 20.0, 10.0, 20.0)  # N, N, N, N m
 
     def __call__(self, t, eta, nu):
-        a = self.amplitude
-        return np.array([
-            a[0] * np.cos(100.0 * t * eta[1]),
-            a[1] * np.sin(200.0 * t),
-            a[2] * np.sin(40.0 * t * eta[0]),
-            a[3] * np.cos(0.1 * eta[3]),
-        ])
+        out = np.empty(4)
+        kernels.paper_disturbance(float(t), np.ascontiguousarray(eta, dtype=float),
+                                  np.asarray(self.amplitude, dtype=float), out)
+        return out
 
 
 @dataclasses.dataclass(frozen=True)
 class NoDisturbance:
     def __call__(self, t, eta, nu):
         return np.zeros(4)
+
+
+def compiled_disturbance(disturbance) -> tuple[int, np.ndarray] | None:
+    """(kind, parameters) of the compiled kernel that computes ``disturbance``
+    (:func:`armftc.engine.kernels.disturbance`), or None for any other callable. None (no
+    disturbance) is kind 0."""
+    if disturbance is None or type(disturbance) is NoDisturbance:
+        return 0, np.zeros(4)
+    if type(disturbance) is PaperDisturbance:
+        return 1, np.asarray(disturbance.amplitude, dtype=float)
+    return None
 
 
 _DISTURBANCES = {"paper": PaperDisturbance, "none": NoDisturbance}

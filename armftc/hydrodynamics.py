@@ -29,12 +29,28 @@ See :class:`AddedMassCoupling` and :mod:`armftc.plants.mujoco` for how T and b a
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 
+from armftc.engine import kernels
 from armftc.params import AUVParams
 
-__all__ = ["Hydrodynamics", "AddedMassCoupling", "kinetic_energy"]
+__all__ = ["Hydrodynamics", "AddedMassCoupling", "kinetic_energy", "hydro_params"]
+
+
+def hydro_params(params: AUVParams) -> np.ndarray:
+    """The packed hydrodynamic parameters of the kernels (19,): added mass (6), linear (6)
+    and quadratic (6) drag, buoyancy (:mod:`armftc.engine.kernels`)."""
+    return np.concatenate([np.asarray(params.added_mass, dtype=float),
+                           np.asarray(params.linear_damping, dtype=float),
+                           np.asarray(params.quadratic_damping, dtype=float),
+                           [float(params.buoyancy_force)]])
+
+
+def _vec6(name: str, value) -> np.ndarray:
+    arr = np.ascontiguousarray(value, dtype=float)
+    if arr.shape != (6,):
+        raise ValueError(f"{name}: expected shape (6,), found {arr.shape}")
+    return arr
 
 
 class Hydrodynamics:
@@ -42,42 +58,29 @@ class Hydrodynamics:
 
     ``added_mass`` (6,) is the diagonal of M_A about the origin in kg and kg m^2;
     ``linear_damping``, ``quadratic_damping`` (6,) and ``buoyancy`` (N) come from
-    :class:`~armftc.params.AUVParams`.
+    :class:`~armftc.params.AUVParams`. The arithmetic is that of the compiled kernels
+    (:func:`armftc.engine.kernels.nonacc_wrench`), which the plants step with.
     """
 
     def __init__(self, params: AUVParams):
         self.params = params
-        self.added_mass = np.array(params.added_mass, dtype=float)
-        self._a = tuple(params.added_mass)    # python floats for the scalar cross products
-        self.linear_damping = np.array(params.linear_damping, dtype=float)
-        self.quadratic_damping = np.array(params.quadratic_damping, dtype=float)
-        self.buoyancy = float(params.buoyancy_force)
-        self._abs = np.empty(6)
-        self._drag = np.empty(6)
+        self.packed = hydro_params(params)
+        self.added_mass = self.packed[0:6].copy()
+        self.linear_damping = self.packed[6:12].copy()
+        self.quadratic_damping = self.packed[12:18].copy()
+        self.buoyancy = float(self.packed[18])
 
     def added_mass_coriolis(self, nu) -> np.ndarray:
         """C_A(nu) nu = [w x (M_A11 v); w x (M_A22 w) + v x (M_A11 v)], body frame (6,)."""
         out = np.empty(6)
-        self._coriolis_into(out, nu)
+        kernels.added_mass_coriolis(self.packed[0:6], _vec6("nu", nu), out)
         return out
-
-    def _coriolis_into(self, out: np.ndarray, nu) -> None:
-        a = self._a
-        u, v, w, p, q, r = nu.tolist() if isinstance(nu, np.ndarray) else map(float, nu)
-        # P = M_A11 v (linear momentum of the water), H = M_A22 w (its angular momentum)
-        px, py, pz = a[0] * u, a[1] * v, a[2] * w
-        hx, hy, hz = a[3] * p, a[4] * q, a[5] * r
-        out[0] = q * pz - r * py                      # (w x P)
-        out[1] = r * px - p * pz
-        out[2] = p * py - q * px
-        out[3] = q * hz - r * hy + v * pz - w * py    # (w x H) + (v x P)
-        out[4] = r * hx - p * hz + w * px - u * pz
-        out[5] = p * hy - q * hx + u * py - v * px
 
     def damping(self, nu) -> np.ndarray:
         """D nu + d(nu): linear plus quadratic drag (diagonal), body frame (6,)."""
-        nu = np.asarray(nu, dtype=float)
-        return self.linear_damping * nu + self.quadratic_damping * nu * np.abs(nu)
+        out = np.empty(6)
+        kernels.damping(self.packed, _vec6("nu", nu), out)
+        return out
 
     def nonacc_wrench(self, nu, up_body, force, out: np.ndarray | None = None) -> np.ndarray:
         """w_nonacc = force - C_A(nu) nu - D nu - d(nu) + B up_body, body frame (6,).
@@ -91,32 +94,23 @@ class Hydrodynamics:
         """
         if out is None:
             out = np.empty(6)
-        self._coriolis_into(out, nu)
-        np.abs(nu, out=self._abs)
-        np.multiply(self._abs, self.quadratic_damping, out=self._drag)
-        self._drag += self.linear_damping
-        self._drag *= nu                      # (D + d |nu|) nu
-        out += self._drag
-        np.subtract(force, out, out=out)      # force - C_A nu - D nu - d(nu)
-        b = self.buoyancy
-        out[0] += b * up_body[0]
-        out[1] += b * up_body[1]
-        out[2] += b * up_body[2]
+        up = np.ascontiguousarray(up_body, dtype=float)
+        if up.shape != (3,):
+            raise ValueError(f"up_body: expected shape (3,), found {up.shape}")
+        kernels.nonacc_wrench(self.packed, _vec6("nu", nu), up, _vec6("force", force), out)
         return out
 
 
 class AddedMassCoupling:
     """The coupled solve of the module docstring for an engine with ``nv`` generalized
-    velocities: joint-space added mass T^T M_A T and the force that realises it.
-
-    Preallocates its buffers; ``solve`` allocates nothing.
+    velocities: joint-space added mass T^T M_A T and the force that realises it
+    (:func:`armftc.engine.kernels.coupled_solve`, which the plants step with).
     """
 
     def __init__(self, added_mass, nv: int):
         self.added_mass = np.array(added_mass, dtype=float)
         self.nv = int(nv)
         self.matrix = np.empty((nv, nv))     # M_q + T^T M_A T (its Cholesky factor after solve)
-        self._mat = np.empty((6, nv))        # M_A T
         self._w = np.empty(6)
         self._rhs = np.empty(nv)
         self.qacc = np.zeros(nv)             # solved generalized acceleration
@@ -137,26 +131,14 @@ class AddedMassCoupling:
         Returns ``qfrc`` (nv,): the joint force T^T (w_nonacc - M_A nu_dot) to hand to the
         engine as qfrc_applied; ``qacc`` and ``nu_dot`` are kept as attributes.
         """
-        a = self.added_mass
-        np.multiply(a[:, None], T, out=self._mat)
-        np.matmul(T.T, self._mat, out=self.matrix)
-        self.matrix += mass_matrix
-        np.multiply(a, b, out=self._w)
-        np.subtract(w_nonacc, self._w, out=self._w)      # w_nonacc - M_A b
-        np.matmul(T.T, self._w, out=self._rhs)
-        self._rhs += qfrc_other
-        # the matrix is symmetric positive definite: Cholesky in place (MuJoCo's, ~1 us)
-        rank = mujoco.mju_cholFactor(self.matrix, 0.0)
+        f = lambda x: np.ascontiguousarray(x, dtype=float)  # noqa: E731
+        rank = kernels.coupled_solve(self.nv, self.added_mass, f(mass_matrix), f(T), f(b),
+                                     f(w_nonacc), f(qfrc_other), self.matrix, self._w,
+                                     self._rhs, self.qacc, self.nu_dot, self.qfrc)
         if rank < self.nv:
             raise np.linalg.LinAlgError(
                 f"joint-space mass matrix with added mass is not positive definite "
                 f"(rank {rank} < {self.nv})")
-        mujoco.mju_cholSolve(self.qacc, self.matrix, self._rhs)
-        np.matmul(T, self.qacc, out=self.nu_dot)
-        self.nu_dot += b
-        np.multiply(a, self.nu_dot, out=self._w)
-        np.subtract(w_nonacc, self._w, out=self._w)      # w_nonacc - M_A nu_dot
-        np.matmul(T.T, self._w, out=self.qfrc)
         return self.qfrc
 
 

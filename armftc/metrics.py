@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["compute_metrics", "reaching_time", "format_table", "AXES"]
+__all__ = ["compute_metrics", "online_metrics", "reaching_time", "format_table", "AXES"]
 
 AXES = ("x", "y", "z", "psi")
 
@@ -63,6 +63,57 @@ def compute_metrics(result, *, wall_time: float, reach_threshold: float = 0.05) 
         "wall_time_s": float(wall_time),
         "realtime_factor": float(sim_time / wall_time) if wall_time > 0 else None,
         "completed": result.error is None and n == len(result.t),
+    }
+
+
+def online_metrics(result, acc: np.ndarray, n_steps: int, n_rows: int, *, t0: float,
+                   wall_time: float, reach_threshold: float = 0.05) -> dict:
+    """The metrics of :func:`compute_metrics` from the compiled loop's online statistics
+    ``acc`` (:mod:`armftc.engine.loop`) of ``n_steps`` completed control steps out of
+    ``n_rows`` planned: every step counts, whatever ``result.decimation`` kept.
+
+    The same definitions, summed in step order; one difference for a run that stopped
+    early: its tail is the part of the planned run's second half that it reached (steps
+    n_rows // 2 .. n_steps - 1), not the second half of what it reached.
+    """
+    from armftc.engine import loop as L
+
+    n, dt = int(n_steps), float(result.control_dt)
+    tail_n = max(0, n - n_rows // 2)
+    nan4 = [float("nan")] * 4
+
+    def rms(sl, count):
+        return [float(v) for v in np.sqrt(acc[sl] / count)] if count else nan4
+
+    last = acc[L.ACC_LAST_ABOVE]
+    if n == 0 or acc[L.ACC_S_FINITE] == 0.0:
+        reach = None
+    elif last < 0:
+        reach = float(t0)
+    elif last == n - 1:
+        reach = None
+    else:
+        reach = float(t0 + (int(last) + 1) * dt)
+    return {
+        "plant": result.plant,
+        "controller": result.controller,
+        "duration_s": float(n * dt),
+        "dt_s": float(result.dt),
+        "control_dt_s": dt,
+        "rms_error": rms(slice(L.ACC_SUM_E2, L.ACC_SUM_E2 + 4), n),
+        "rms_error_tail": rms(slice(L.ACC_TAIL_E2, L.ACC_TAIL_E2 + 4), tail_n),
+        "max_abs_error": [float(v) for v in acc[L.ACC_MAX_E:L.ACC_MAX_E + 4]] if n
+        else [None] * 4,
+        "reaching_time_s": reach,
+        "reach_threshold": float(reach_threshold),
+        "saturation_fraction": [float(v) for v in acc[L.ACC_SAT:L.ACC_SAT + 4] / n] if n
+        else [None] * 4,
+        "control_effort": [float(v) for v in acc[L.ACC_EFFORT:L.ACC_EFFORT + 4] * dt],
+        "max_abs_roll_pitch_rad": [float(v) for v in acc[L.ACC_MAX_RP:L.ACC_MAX_RP + 2]] if n
+        else [None] * 2,
+        "wall_time_s": float(wall_time),
+        "realtime_factor": float(n * dt / wall_time) if wall_time > 0 else None,
+        "completed": result.error is None and n == n_rows,
     }
 
 

@@ -11,7 +11,9 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
-__all__ = ["ReferenceSample", "Reference", "Helix", "Constant"]
+from armftc.engine import kernels
+
+__all__ = ["ReferenceSample", "Reference", "Helix", "Constant", "compiled_reference"]
 
 
 class ReferenceSample(NamedTuple):
@@ -45,14 +47,15 @@ class Helix:
             if not np.isfinite(v):
                 raise ValueError(f"Helix.{f.name}: expected a finite number, got {v!r}")
 
+    @property
+    def packed(self) -> np.ndarray:
+        """[radius, omega, climb_rate, yaw_rate], the kernel's parameters."""
+        return np.array([self.radius, self.omega, self.climb_rate, self.yaw_rate], dtype=float)
+
     def __call__(self, t: float) -> ReferenceSample:
-        a, w = self.radius, self.omega
-        s, c = np.sin(w * t), np.cos(w * t)
-        return ReferenceSample(
-            np.array([a * s, a * c, self.climb_rate * t, self.yaw_rate * t]),
-            np.array([a * w * c, -a * w * s, self.climb_rate, self.yaw_rate]),
-            np.array([-a * w * w * s, -a * w * w * c, 0.0, 0.0]),
-        )
+        out = np.empty((3, 4))
+        kernels.reference(0, float(t), self.packed, out[0], out[1], out[2])
+        return ReferenceSample(out[0], out[1], out[2])
 
 
 @dataclasses.dataclass(frozen=True)
@@ -64,3 +67,13 @@ class Constant:
     def __call__(self, t: float) -> ReferenceSample:
         z = np.zeros(4)
         return ReferenceSample(np.array(self.eta, dtype=float), z, z.copy())
+
+
+def compiled_reference(reference) -> tuple[int, np.ndarray] | None:
+    """(kind, parameters) of the compiled kernel that computes ``reference``
+    (:func:`armftc.engine.kernels.reference`), or None for any other callable."""
+    if type(reference) is Helix:
+        return 0, reference.packed
+    if type(reference) is Constant:
+        return 1, np.array(reference.eta, dtype=float)
+    return None

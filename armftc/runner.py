@@ -79,6 +79,11 @@ class SimulationResult:
     error: str | None = None
     #: Wall-clock seconds: "total", and one entry per observer class (time spent inside it).
     timings: dict = dataclasses.field(default_factory=dict)
+    #: Rows kept: row j is control step j * decimation (1: every control step).
+    decimation: int = 1
+    #: Statistics of every control step, kept by the compiled loop whatever the decimation
+    #: (armftc.engine.loop: ``capsize_row`` and ``capsize_rp`` for ``capsize_deg``), or {}.
+    online: dict = dataclasses.field(default_factory=dict)
 
     @property
     def s(self) -> np.ndarray:
@@ -105,6 +110,20 @@ class SimulationResult:
             eta_d_dot=nan(4), e=nan(4), tau_cmd=nan(4), tau_applied=nan(4),
             tau_disturbance=nan(4), nu=nan(len(plant.nu)), position=nan(3), quat=nan(4),
             rpy=nan(3), tau_max=plant.params.tau_max_array, telemetry=tel)
+
+    @classmethod
+    def from_rows(cls, plant: Plant, controller, rows: np.ndarray, cols: dict, *,
+                  control_dt: float, duration: float, decimation: int) -> "SimulationResult":
+        """A result whose fields are column views of one (n_rows, width) array, as the
+        compiled loop fills it (:func:`armftc.engine.loop.columns`)."""
+        f = {name: rows[:, sl] for name, sl in cols.items()}
+        tel = {k: f.pop(k) for k in ("s", "phi_hat", "integral") if k in f}
+        f["t"] = f["t"][:, 0]
+        return cls(plant=plant.name,
+                   controller=getattr(controller, "name", type(controller).__name__),
+                   dt=plant.dt, control_dt=control_dt, duration=duration,
+                   tau_max=plant.params.tau_max_array, telemetry=tel, decimation=decimation,
+                   **f)
 
     def trimmed(self) -> "SimulationResult":
         """A copy holding only the filled rows."""
@@ -167,11 +186,26 @@ def _store_telemetry(series: dict, values: dict, k: int, name: str) -> None:
         buf[k] = v
 
 
+def _check_decimation(decimation) -> int:
+    if isinstance(decimation, bool) or not isinstance(decimation, (int, np.integer)) \
+            or decimation < 1:
+        raise ValueError(f"decimation: expected an integer >= 1 (keep every n-th control "
+                         f"step), got {decimation!r}")
+    return int(decimation)
+
+
+ENGINES = ("auto", "python")
+
+#: Control steps the compiled loop runs between two calls of the observers.
+CHUNK_STEPS = 1000
+
+
 def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
              disturbance: Disturbance | None = None, control_dt: float | None = None,
              eta0=None, nu0=None, reset: bool = True,
              observers: Sequence[Observer] = (), reach_threshold: float = 0.05,
-             recording=None) -> SimulationResult:
+             recording=None, decimation: int = 1, engine: str = "auto",
+             capsize_deg: float = 60.0) -> SimulationResult:
     """Run the closed loop for ``duration`` seconds and return the time series and metrics.
 
     Args:
@@ -187,6 +221,14 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
       recording: the Rerun stream handed to each observer's ``on_start`` (None: observers
         that log use the global recording, or none).
       reach_threshold: ||s|| level that defines the reaching time metric.
+      decimation: keep every n-th control step in the result (row j is step j n), so that a
+        long run's memory stays bounded; the metrics still see every step
+        (:func:`armftc.metrics.online_metrics` when n > 1).
+      engine: "auto" runs the compiled loop (:mod:`armftc.engine.loop`) when the plant, the
+        controller, the reference and the disturbance are all armftc's own, and the Python
+        loop otherwise; "python" always runs the Python loop (same answers, slower).
+      capsize_deg: roll or pitch limit whose first crossing the online statistics keep
+        (``result.online``), for :func:`armftc.outcome.classify` of a decimated result.
 
     Raises:
       ValueError: bad arguments.
@@ -202,6 +244,11 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
         if not isinstance(recording, rr.RecordingStream):
             raise ValueError(f"recording: expected a rerun.RecordingStream or None, got "
                              f"{type(recording).__name__}")
+    if engine not in ENGINES:
+        raise ValueError(f"engine: expected one of {', '.join(ENGINES)}, got {engine!r}")
+    decimation = _check_decimation(decimation)
+    if not isinstance(capsize_deg, (int, float)) or not 0 < capsize_deg <= 180:
+        raise ValueError(f"capsize_deg: expected degrees in (0, 180], got {capsize_deg!r}")
     control_dt = plant.dt if control_dt is None else control_dt
     substeps = control_steps(control_dt, plant.dt)
     n_rows = int(round(duration / control_dt))
@@ -214,66 +261,73 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
         plant.reset(eta=reference(0.0).eta if eta0 is None else eta0, nu=nu0)
     controller.reset()
 
-    result = SimulationResult.allocate(plant, controller, n_rows, control_dt=control_dt,
-                                       duration=duration,
-                                       telemetry=controller_telemetry(controller))
-    telemetry = result.telemetry
-    read_telemetry = getattr(controller, "telemetry", None)
+    from armftc.engine.loop import Fused, new_acc
+    fused = Fused.build(plant, controller, reference) if engine == "auto" else None
+    n_kept = (n_rows + decimation - 1) // decimation
+    if fused is not None:
+        rows = np.full((n_kept, fused.width), np.nan)
+        result = SimulationResult.from_rows(plant, controller, rows, fused.columns,
+                                            control_dt=control_dt, duration=duration,
+                                            decimation=decimation)
+    else:
+        result = SimulationResult.allocate(plant, controller, n_kept, control_dt=control_dt,
+                                           duration=duration,
+                                           telemetry=controller_telemetry(controller))
+        result.decimation = decimation
+    acc = new_acc()
+    capsize_rad = math.radians(capsize_deg)
     t0_plant = plant.t
     error: BaseException | None = None
     observers = list(observers)
     obs_time = [0.0] * len(observers)
     clock = time.perf_counter
     wall0 = clock()
+    steps_done = [0]
     try:
         for i, obs in enumerate(observers):
             c0 = clock()
             obs.on_start(plant, controller, result, recording)
             obs_time[i] += clock() - c0
-        for k in range(n_rows):
-            t = t0_plant + k * control_dt
-            eta, eta_dot = plant.eta, plant.eta_dot
-            state = State(eta, eta_dot, plant.nu4)
-            ref = reference(t)
-            tau = np.asarray(controller(t, state, ref), dtype=float)
-            if tau.shape != (4,):
-                raise ValueError(f"controller {result.controller!r} returned shape {tau.shape};"
-                                 " expected (4,) body-frame [X, Y, Z, N]")
-            result.t[k] = t
-            result.eta[k] = eta
-            result.eta_dot[k] = eta_dot
-            result.eta_d[k] = ref.eta
-            result.eta_d_dot[k] = ref.eta_dot
-            result.e[k] = ref.eta - eta
-            if telemetry:
-                _store_telemetry(telemetry, read_telemetry(), k, result.controller)
-            result.nu[k] = plant.nu
-            result.position[k] = plant.position
-            result.quat[k] = plant.quat
-            result.rpy[k] = plant.rpy
-            result.tau_cmd[k] = tau
-            for _ in range(substeps):
-                plant.step(tau)
-            result.tau_applied[k] = plant.tau_applied
-            result.tau_disturbance[k] = plant.tau_disturbance
-            result.n = k + 1
-            for i, obs in enumerate(observers):
-                c0 = clock()
-                obs.on_step(k, plant, result)
-                obs_time[i] += clock() - c0
+
+        def notify(j0: int, j1: int) -> None:
+            for j in range(j0, j1):
+                for i, obs in enumerate(observers):
+                    c0 = clock()
+                    obs.on_step(j, plant, result)
+                    obs_time[i] += clock() - c0
+
+        if fused is not None:
+            _run_fused(fused, result, rows, acc, n_rows, decimation, t0_plant, control_dt,
+                       substeps, reach_threshold, capsize_rad, notify, steps_done)
+        else:
+            _run_python(plant, controller, reference, result, acc, n_rows, decimation,
+                        t0_plant, control_dt, substeps, reach_threshold, capsize_rad,
+                        notify, steps_done)
     except BaseException as exc:  # noqa: BLE001 - re-raised below, after flushing
         error = exc
         result.error = f"{type(exc).__name__}: {exc}"
         if not isinstance(exc, SimulationDivergedError):  # that one names the time already
-            exc.add_note(f"(raised at simulated t = {plant.t:.4f} s, control step {result.n}; "
-                         f"{result.n} rows were recorded)")
+            exc.add_note(f"(raised at simulated t = {plant.t:.4f} s, control step "
+                         f"{steps_done[0]}; {result.n} rows were recorded)")
         if not isinstance(exc, SimulationDivergedError) and isinstance(exc, FloatingPointError):
             error = SimulationDivergedError(plant.t, plant.state_vector(), str(exc))
     finally:
-        from armftc.metrics import compute_metrics  # local: metrics imports the result type
+        from armftc.metrics import compute_metrics, online_metrics  # local: imports the result
+        from armftc.engine import loop as L
         sim_wall = clock() - wall0 - sum(obs_time)  # the loop itself, without the observers
-        result.metrics = compute_metrics(result, wall_time=sim_wall,
-                                         reach_threshold=reach_threshold)
+        row = int(acc[L.ACC_CAPSIZE_ROW])
+        result.online = {"capsize_deg": float(capsize_deg),
+                         "capsize_row": None if row < 0 else row,
+                         "capsize_t": None if row < 0 else t0_plant + row * control_dt,
+                         "capsize_rp": [float(v) for v in
+                                        acc[L.ACC_CAPSIZE_RP:L.ACC_CAPSIZE_RP + 2]],
+                         "steps": steps_done[0]}
+        if decimation == 1:
+            result.metrics = compute_metrics(result, wall_time=sim_wall,
+                                             reach_threshold=reach_threshold)
+        else:
+            result.metrics = online_metrics(result, acc, steps_done[0], n_rows, t0=t0_plant,
+                                            wall_time=sim_wall, reach_threshold=reach_threshold)
         for i, obs in enumerate(observers):  # metrics first, so that observers record them
             c0 = clock()
             try:
@@ -292,3 +346,76 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
     if error is not None:
         raise error
     return result
+
+
+def _run_fused(fused, result, rows, acc, n_rows, decimation, t0, control_dt, substeps,
+               reach_threshold, capsize_rad, notify, steps_done) -> None:
+    """The compiled loop in spans of CHUNK_STEPS control steps (rounded to the decimation),
+    with the observers called for the rows of each span after it."""
+    span = max(decimation, (CHUNK_STEPS // decimation) * decimation)
+    k = 0
+    while k < n_rows:
+        k1 = min(n_rows, k + span)
+        status, k_end = fused.run(k, k1, n_rows, decimation, t0, control_dt, substeps,
+                                  reach_threshold, capsize_rad, rows, acc)
+        j0, j1 = result.n, (k_end + decimation - 1) // decimation
+        result.n = j1
+        steps_done[0] = k_end
+        notify(j0, j1)
+        if status:
+            raise fused.error(status, k_end, result.controller)
+        k = k_end
+
+
+def _run_python(plant, controller, reference, result, acc, n_rows, decimation, t0_plant,
+                control_dt, substeps, reach_threshold, capsize_rad, notify,
+                steps_done) -> None:
+    """The loop in Python, for any plant, controller, reference and disturbance."""
+    from armftc.engine.loop import accumulate, accumulate_effort
+
+    telemetry = result.telemetry
+    read_telemetry = getattr(controller, "telemetry", None)
+    tau_max = np.ascontiguousarray(plant.params.tau_max_array, dtype=float)
+    no_s = np.full(4, np.nan)
+    tail0 = n_rows // 2
+    for k in range(n_rows):
+        t = t0_plant + k * control_dt
+        eta, eta_dot = plant.eta, plant.eta_dot
+        state = State(eta, eta_dot, plant.nu4)
+        ref = reference(t)
+        tau = np.asarray(controller(t, state, ref), dtype=float)
+        if tau.shape != (4,):
+            raise ValueError(f"controller {result.controller!r} returned shape {tau.shape};"
+                             " expected (4,) body-frame [X, Y, Z, N]")
+        keep = k % decimation == 0
+        j = k // decimation
+        tel = read_telemetry() if telemetry else {}
+        rpy = plant.rpy
+        if keep:
+            result.t[j] = t
+            result.eta[j] = eta
+            result.eta_dot[j] = eta_dot
+            result.eta_d[j] = ref.eta
+            result.eta_d_dot[j] = ref.eta_dot
+            result.e[j] = ref.eta - eta
+            if telemetry:
+                _store_telemetry(telemetry, tel, j, result.controller)
+            result.nu[j] = plant.nu
+            result.position[j] = plant.position
+            result.quat[j] = plant.quat
+            result.rpy[j] = rpy
+            result.tau_cmd[j] = tau
+        for _ in range(substeps):
+            plant.step(tau)
+        s = np.asarray(tel["s"], dtype=float) if "s" in tel else no_s
+        f = lambda x: np.ascontiguousarray(x, dtype=float)  # noqa: E731
+        accumulate(acc, k, tail0, f(ref.eta), f(eta), f(tau), tau_max,
+                   f(s) if s.shape == (4,) else no_s, f(rpy), reach_threshold, capsize_rad)
+        accumulate_effort(acc, f(plant.tau_applied))
+        if keep:
+            result.tau_applied[j] = plant.tau_applied
+            result.tau_disturbance[j] = plant.tau_disturbance
+            result.n = j + 1
+        steps_done[0] = k + 1
+        if keep:
+            notify(j, j + 1)

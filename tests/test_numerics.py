@@ -340,11 +340,18 @@ def test_rk4_plant_is_fourth_order(disturbance):
 class _MidpointPlant(SimplifiedPlant):
     """RK2 (midpoint rule): a plant with the second-order error the test must detect."""
 
+    def _deriv(self, t, eta, q, tau):
+        from armftc import model4
+        from armftc.kinematics import body_to_world
+        tau_u = self.disturbance_force(t, eta, q)
+        return body_to_world(eta[3], q), model4.acceleration(self.params, q, tau, tau_u), tau_u
+
     def _integrate(self, tau):
-        h, t, e, q = self.dt, self.t, self._eta, self._q
+        h, t = self.dt, self.t
+        e, q = self._state[:4].copy(), self._state[4:].copy()
         k1e, k1q, tau_u = self._deriv(t, e, q, tau)
         k2e, k2q, _ = self._deriv(t + h / 2, e + h / 2 * k1e, q + h / 2 * k1q, tau)
-        self._eta, self._q, self.tau_disturbance = e + h * k2e, q + h * k2q, tau_u
+        self._state[:4], self._state[4:], self.tau_disturbance = e + h * k2e, q + h * k2q, tau_u
 
 
 def test_order_check_detects_a_second_order_integrator():

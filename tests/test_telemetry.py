@@ -67,9 +67,17 @@ def test_series_are_the_values_after_each_call(make, keys):
 def test_controller_methods_report_their_states():
     a = ARMFTC()
     assert set(a.telemetry()) == {"s", "phi_hat", "integral"}
-    assert a.telemetry()["phi_hat"] is a.phi_hat and a.telemetry()["integral"] is a.integral
+    a.integral = [1.0, 2.0, 3.0, 4.0]
+    before = a.telemetry()
+    np.testing.assert_array_equal(before["phi_hat"], a.phi_hat)
+    np.testing.assert_array_equal(before["integral"], [1.0, 2.0, 3.0, 4.0])
+    a.reset()                       # a snapshot: the state moving on does not change it
+    np.testing.assert_array_equal(before["integral"], [1.0, 2.0, 3.0, 4.0])
+    np.testing.assert_array_equal(a.telemetry()["integral"], np.zeros(4))
     r = RISE()
-    assert set(r.telemetry()) == {"s", "integral"} and r.telemetry()["integral"] is r.integral
+    r.integral = [5.0, 6.0, 7.0, 8.0]
+    assert set(r.telemetry()) == {"s", "integral"}
+    np.testing.assert_array_equal(r.telemetry()["integral"], [5.0, 6.0, 7.0, 8.0])
 
     class Mine(Controller):
         name = "mine"

@@ -28,7 +28,8 @@ import math
 import numpy as np
 
 from armftc.controllers.base import Controller, State
-from armftc.kinematics import world_to_body
+from armftc.engine import kernels
+from armftc.engine.loop import CTRL_ARMFTC
 from armftc.params import AUVParams
 from armftc.references import ReferenceSample
 from armftc.regressor import N_PARAMS, known_phi, regressor
@@ -112,6 +113,7 @@ class ARMFTC(Controller):
 
     def __init__(self, params: AUVParams | None = None, gains: ARMFTCGains | None = None, *,
                  adaptive: bool = True, phi_fixed=None):
+        self._cs = np.zeros(kernels.ARMFTC_STATE)   # before the base class writes self.s
         super().__init__()
         self.params = AUVParams() if params is None else params
         self.gains = ARMFTCGains() if gains is None else gains
@@ -124,77 +126,64 @@ class ARMFTC(Controller):
                 raise ValueError(f"phi_fixed: expected shape ({N_PARAMS},), found {phi_fixed.shape}")
         self._phi_fixed = phi_fixed
         g = self.gains
-        self._K1, self._K2, self._Fn = (np.array(x) for x in (g.K1, g.K2, g.Fn))
-        self._sigma = np.array(g.sigma)
         self._tau_max = self.params.tau_max_array
+        self._g = np.array([g.alpha, g.beta, *g.K1, *g.K2, *g.Fn, *g.g1, g.g1_exp, *g.g2,
+                            g.g2_exp, g.mu, g.psi_gain, *g.sigma, g.phi_max, g.phi_min, g.eps,
+                            g.delta, g.e_min, g.s_min, float(g.freeze_when_saturated),
+                            float(self.adaptive), 0.0, 0.0], dtype=float)
+        assert self._g.shape == (kernels.ARMFTC_GAINS,)
         self._Z = np.zeros((4, N_PARAMS))
+        self._work = np.zeros(16)
         self.reset()
 
+    # the law's state lives in one array that the compiled kernel advances (layout in
+    # armftc.engine.kernels); these are views of it
+    def _view(lo, hi, doc):  # noqa: N805 - a property factory, not a method
+        def get(self):
+            return self._cs[lo:hi]
+
+        def set_(self, value):
+            self._cs[lo:hi] = value
+        return property(get, set_, doc=doc)
+
+    integral = _view(0, 4, "(4,) int e dt")
+    phi_hat = _view(4, 36, "(32,) the estimate phi_hat")
+    phi_hat_dot = _view(36, 68, "(32,) its rate, applied over the next control period")
+    s = _view(72, 76, "(4,) the sliding variable of the last call")
+    tau_world = _view(76, 80, "(4,) tau* of the last call, world frame")
+    del _view
+
     def reset(self) -> None:
-        super().reset()
-        self.integral = np.zeros(4)
+        self._t_prev = None
+        self._cs[:] = 0.0
         if self.adaptive:
             self.phi_hat = np.full(N_PARAMS, self.gains.phi0)
         else:
             self.phi_hat = (known_phi(self.params) if self._phi_fixed is None
                             else self._phi_fixed.copy())
-        self.phi_hat_dot = np.zeros(N_PARAMS)
-        self.tau_world = np.zeros(4)
-        self._e_prev = None
 
     def telemetry(self) -> dict[str, np.ndarray]:
         """``s`` (4,), ``phi_hat`` (32,) and ``integral`` (4,) = int e dt, after the last call."""
-        return {"s": self.s, "phi_hat": self.phi_hat, "integral": self.integral}
+        return {"s": self.s.copy(), "phi_hat": self.phi_hat.copy(),
+                "integral": self.integral.copy()}
+
+    def kernel(self):
+        """(kind, gains, state, Z, work) of the compiled law (armftc.engine.loop)."""
+        return CTRL_ARMFTC, self._g, self._cs, self._Z, self._work
 
     @property
     def Z(self) -> np.ndarray:
         return self._Z.copy()
 
     def __call__(self, t: float, state: State, reference: ReferenceSample) -> np.ndarray:
-        g = self.gains
-        dt = self._elapsed(t)
-        # Advance the integral states over the last control period (explicit Euler).
-        if self._e_prev is not None:
-            self.integral += dt * self._e_prev
-            if self.adaptive:
-                self.phi_hat += dt * self.phi_hat_dot
-
-        eta, eta_dot, q = state
-        e = reference.eta - eta
-        e_dot = reference.eta_dot - eta_dot
-        abs_e = np.abs(e)
-        sig = abs_e ** g.alpha * np.sign(e)
-        s = e_dot + self._K1 * e + self._K2 * self.integral + self._Fn * sig
-        frac = g.alpha * self._Fn * np.maximum(abs_e, g.e_min) ** (g.alpha - 1.0) * e_dot
-        eta_dot_r = eta_dot + s
-        eta_ddot_r = reference.eta_ddot + self._K1 * e_dot + self._K2 * e + frac
-
-        Z = regressor(eta[3], q, eta_dot_r, eta_ddot_r, out=self._Z)
-        ns = math.sqrt(float(s @ s))
-        ns_g = max(ns, g.s_min)
-        G1 = g.g1[0] + g.g1[1] * ns_g ** g.g1_exp
-        G2 = g.g2[0] + g.g2[1] * ns_g ** g.g2_exp
-        nl = G2 * ns_g ** (g.beta - 1.0) / (ns ** (1.0 + g.beta) + g.mu)
-        tau_world = Z @ self.phi_hat + (G1 + nl) * s
-
-        if self.adaptive:
-            leak = float(self._sigma @ np.abs(s)) * ns ** g.beta
-            phi_dot = Z.T @ s - self.phi_hat * leak
-            upper = self.phi_hat > g.phi_max
-            lower = self.phi_hat < g.phi_min
-            if upper.any() or lower.any():
-                bound = np.where(upper, g.phi_max, g.phi_min)
-                dev = self.phi_hat - bound
-                proj = g.delta * ns ** (1.0 + g.beta) * dev / (g.eps + np.abs(dev))
-                phi_dot = phi_dot - np.where(upper | lower, proj, 0.0)
-            self.phi_hat_dot = g.psi_gain * phi_dot
-
-        tau = world_to_body(eta[3], tau_world)
-        if self.adaptive and g.freeze_when_saturated and np.any(np.abs(tau) > self._tau_max):
-            self.phi_hat_dot = np.zeros(N_PARAMS)
-        self.s = s
-        self._e_prev = e
-        self.tau_world = tau_world
+        eta, eta_dot, q = (np.ascontiguousarray(v, dtype=float) for v in state)
+        tau = np.empty(4)
+        f = lambda x: np.ascontiguousarray(x, dtype=float)  # noqa: E731
+        if kernels.armftc_law(float(t), eta, eta_dot, q, f(reference.eta),
+                              f(reference.eta_dot), f(reference.eta_ddot), self._tau_max,
+                              self._g, self._cs, self._Z, self._work, tau):
+            raise ValueError(f"{type(self).__name__}: time went backwards "
+                             f"({self._cs[81]} -> {t}); call reset() between runs")
         return tau
 
     # -------------------------------------------------------------- analysis

@@ -35,15 +35,13 @@ import mujoco
 import numpy as np
 
 from armftc.errors import SimulationDivergedError
-from armftc.hydrodynamics import AddedMassCoupling, Hydrodynamics
+from armftc.engine import kernels
+from armftc.hydrodynamics import Hydrodynamics
 from armftc.params import DOF4
 from armftc.plants.base import Plant
 from armftc.vehicle import DEFAULT_MODELS, Vehicle
 
 __all__ = ["MujocoPlant", "DEFAULT_MODELS"]
-
-_TWO_PI = 2.0 * math.pi
-
 
 class MujocoPlant(Plant):
     """AUV simulated by MuJoCo with armftc's hydrodynamics (see the module docstring).
@@ -102,24 +100,16 @@ class MujocoPlant(Plant):
         self.data = mujoco.MjData(model)
         mujoco.mj_setConst(model, self.data)          # derived constants of the new inertia
 
-        p = self.params
         nv = model.nv
-        self.hydrodynamics = Hydrodynamics(p)
-        self._coupling = AddedMassCoupling(p.added_mass, nv)
-        self._jacp = np.zeros((3, nv))
-        self._jacr = np.zeros((3, nv))
-        self._jacp_dot = np.zeros((3, nv))
-        self._jacr_dot = np.zeros((3, nv))
-        self._T = np.zeros((6, nv))
-        self._b = np.zeros(6)
-        self._tmp3 = np.zeros(3)
-        self._force = np.zeros(6)
-        self._wrench = np.zeros(6)
-        self._mass = np.zeros((nv, nv))
-        self._qfrc_other = np.zeros(nv)
-        self._nu6 = np.zeros(6)
-        self._vel_world = np.zeros(3)
-        self._yaw = 0.0
+        self.nv = nv
+        self.hydrodynamics = Hydrodynamics(self.params)
+        self._hp = self.hydrodynamics.packed
+        self._wsv = kernels.mj_workspace(nv)
+        d = self.data
+        # live views of the data that the kernels read and write (MjData never reallocates)
+        self._views = (d.qvel, d.qfrc_applied, d.qfrc_passive, d.qfrc_bias, d.xpos, d.xmat,
+                       d.warning.number)
+        self._buf = np.zeros(16)                  # eta, eta_dot, nu4, rpy of the read-out
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -140,100 +130,80 @@ class MujocoPlant(Plant):
                 nu6[list(DOF4)] = nu
             else:
                 nu6[:] = nu
-        self._yaw = psi
-        self._update_jacobian()
+        for a in self._wsv:
+            a[...] = 0.0
+        self._set_yaw(psi)
+        self.prepare()                            # T of the new pose
         rows = list(range(6)) if self.dof == 6 else list(DOF4)
         d.qvel[:] = np.linalg.solve(self._T[rows], nu6[rows])
-        self._read_state()
-        self._coupling.qacc[:] = 0.0
+        self._set_yaw(psi)
+        self.prepare()                            # and the read-outs of the new velocity
 
-    def _update_jacobian(self) -> None:
-        """Kinematics of the current qpos (bodies, cameras and lights, so that a renderer
-        can draw ``data`` as it is) and T = [R^T jacp; R^T jacr] at the body origin."""
-        m, d = self.model, self.data
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_comPos(m, d)
-        mujoco.mj_camlight(m, d)
-        self._jacobian()
+    @property
+    def _T(self) -> np.ndarray:
+        return self._wsv[4]
 
-    def _jacobian(self) -> None:
-        d, b = self.data, self._body
-        mujoco.mj_jac(self.model, d, self._jacp, self._jacr, d.xpos[b], b)
-        R = d.xmat[b].reshape(3, 3)
-        np.matmul(R.T, self._jacp, out=self._T[:3])
-        np.matmul(R.T, self._jacr, out=self._T[3:])
+    def _set_yaw(self, psi: float) -> None:
+        self._wsv[9][3] = psi                     # the workspace's continuous yaw
 
-    def _read_state(self) -> None:
-        """Body velocity and continuous yaw from the (current) position stage."""
-        d = self.data
-        np.matmul(self._T, d.qvel, out=self._nu6)
-        np.matmul(self._jacp, d.qvel, out=self._vel_world)
-        R = d.xmat[self._body]
-        raw = math.atan2(R[3], R[0])                 # ZYX yaw, wrapped to (-pi, pi]
-        self._yaw += (raw - self._yaw + math.pi) % _TWO_PI - math.pi
+    def prepare(self) -> None:
+        """``mj_step1`` at the current state and the read-outs of it (T, the body velocity,
+        the continuous yaw): done after every reset and step, so that ``data`` holds the
+        kinematics of the state it shows (bodies and cameras, for a renderer). Call it after
+        writing ``data.qpos`` or ``data.qvel`` by hand."""
+        qvel, _, _, _, xpos, xmat, _ = self._views
+        kernels.mj_prepare(self.model._address, self.data._address, self._body, qvel, xpos,
+                           xmat, self.nv, self._wsv)
 
     # ------------------------------------------------------------------ stepping
     def _integrate(self, tau):
-        m, d, b = self.model, self.data, self._body
         if self.disturbance is None:
             tau_u = np.zeros(4)
         else:
             tau_u = self.disturbance_force(self.t, self.eta, self.nu4)
         self.tau_disturbance = tau_u
+        status = kernels.mj_plant_step(self.model._address, self.data._address, self._body,
+                                       self.nv, *self._views, self._hp, self._wsv,
+                                       np.ascontiguousarray(tau, dtype=float),
+                                       np.ascontiguousarray(tau_u, dtype=float))
+        if status:
+            self.raise_status(status, self.t + self.dt)
 
-        mujoco.mj_step1(m, d)
-        self._jacobian()
-        mujoco.mj_jacDot(m, d, self._jacp_dot, self._jacr_dot, d.xpos[b], b)
-        qvel = d.qvel
-        R = d.xmat[b].reshape(3, 3)
-        nu = self._nu6
-        np.matmul(self._T, qvel, out=nu)
-        # b = nu_dot - T qacc
-        bb = self._b
-        np.matmul(self._jacp_dot, qvel, out=self._tmp3)
-        np.matmul(R.T, self._tmp3, out=bb[:3])
-        np.matmul(self._jacr_dot, qvel, out=self._tmp3)
-        np.matmul(R.T, self._tmp3, out=bb[3:])
-        u, v, w, p, q, r = nu.tolist()
-        bb[0] -= q * w - r * v                        # - (omega x v)
-        bb[1] -= r * u - p * w
-        bb[2] -= p * v - q * u
-
-        f = self._force
-        f[0] = tau[0] - tau_u[0]
-        f[1] = tau[1] - tau_u[1]
-        f[2] = tau[2] - tau_u[2]
-        f[5] = tau[3] - tau_u[3]
-        wrench = self.hydrodynamics.nonacc_wrench(nu, R[2], f, out=self._wrench)
-
-        mujoco.mj_fullM(m, d, self._mass)
-        np.subtract(d.qfrc_passive, d.qfrc_bias, out=self._qfrc_other)
-        d.qfrc_applied[:] = self._coupling.solve(self._mass, self._T, bb, wrench,
-                                                 self._qfrc_other)
-        mujoco.mj_step2(m, d)
-
-        if d.warning.number.any():
+    def raise_status(self, status: int, t: float) -> None:
+        """The error of a kernel status (:data:`armftc.engine.loop.STATUS`) at time t."""
+        d = self.data
+        if status == 1:
             names = [mujoco.mjtWarning(i).name for i, n in enumerate(d.warning.number) if n]
-            raise SimulationDivergedError(self.t + self.dt, self.state_vector(),
+            raise SimulationDivergedError(t, self.state_vector(),
                                           f"MuJoCo warning {', '.join(names)}")
-        self._update_jacobian()
-        self._read_state()
+        if status == 2:
+            raise np.linalg.LinAlgError(
+                "joint-space mass matrix with added mass is not positive definite")
+        raise SimulationDivergedError(t, self.state_vector())
+
+    def _readout(self) -> np.ndarray:
+        b = self._buf
+        _, _, _, _, xpos, xmat, _ = self._views
+        kernels.mj_readout(self._body, self.dof == 6, xpos, xmat, self.data.xquat, self._wsv,
+                           self.nv, b[0:4], b[4:8], b[8:12], b[12:16])
+        return b
 
     # ------------------------------------------------------------------ read-outs
     @property
     def qacc_solved(self) -> np.ndarray:
         """(nv,) generalized acceleration from the coupled solve of the last step."""
-        return self._coupling.qacc.copy()
+        return self._wsv[7][2].copy()
 
     @property
     def nu6(self) -> np.ndarray:
         """(6,) body velocity [u, v, w, p, q, r] of the origin (body frame)."""
-        return self._nu6.copy()
+        return kernels.mj_nu6(self._wsv).copy()
 
     @property
     def nu(self) -> np.ndarray:
         """Body velocity: (6,) [u, v, w, p, q, r] for dof=6, (4,) [u, v, w, r] for dof=4."""
-        return self._nu6.copy() if self.dof == 6 else self._nu6[list(DOF4)]
+        nu6 = kernels.mj_nu6(self._wsv)
+        return nu6.copy() if self.dof == 6 else nu6[list(DOF4)]
 
     @property
     def position(self) -> np.ndarray:
@@ -243,28 +213,23 @@ class MujocoPlant(Plant):
     @property
     def eta(self) -> np.ndarray:
         """(4,) world [x, y, z, psi] of the origin; psi = ZYX yaw, continuous."""
-        x, y, z = self.data.xpos[self._body]
-        return np.array([x, y, z, self._yaw])
+        return self._readout()[0:4].copy()
 
     @property
     def rpy(self) -> np.ndarray:
         """(3,) ZYX roll, pitch and continuous yaw (rad)."""
-        R = self.data.xmat[self._body]
-        roll = math.atan2(R[7], R[8])
-        pitch = math.asin(max(-1.0, min(1.0, -R[6])))
-        return np.array([roll, pitch, self._yaw])
+        return self._readout()[12:16][:3].copy()
 
     @property
     def eta_dot(self) -> np.ndarray:
         """(4,) world [x_dot, y_dot, z_dot, psi_dot]; psi_dot is the ZYX Euler rate
         (q sin(roll) + r cos(roll)) / cos(pitch), equal to r only when roll = pitch = 0."""
-        R = self.data.xmat[self._body]
-        roll = math.atan2(R[7], R[8])
-        cp = math.sqrt(R[7] * R[7] + R[8] * R[8])    # cos(pitch) >= 0
-        q, r = self._nu6[4], self._nu6[5]
-        psi_dot = (q * math.sin(roll) + r * math.cos(roll)) / cp if cp > 1e-12 else math.nan
-        vx, vy, vz = self._vel_world
-        return np.array([vx, vy, vz, psi_dot])
+        return self._readout()[4:8].copy()
+
+    @property
+    def nu4(self) -> np.ndarray:
+        """(4,) [u, v, w, r] as the 4-DOF controller sees it: J(psi)^-1 eta_dot."""
+        return self._readout()[8:12].copy()
 
     @property
     def quat(self) -> np.ndarray:

@@ -2,20 +2,13 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from armftc import model4
+from armftc.disturbances import compiled_disturbance
+from armftc.engine import kernels
 from armftc.plants.base import Plant
 
 __all__ = ["SimplifiedPlant"]
-
-
-def _eta_dot(psi: float, q: np.ndarray) -> np.ndarray:
-    """J(psi) q with scalar trigonometry (the RK4 stages call it four times a step)."""
-    c, s = math.cos(psi), math.sin(psi)
-    return np.array([c * q[0] - s * q[1], s * q[0] + c * q[1], q[2], q[3]])
 
 
 class SimplifiedPlant(Plant):
@@ -25,45 +18,71 @@ class SimplifiedPlant(Plant):
     held over the step (zero-order hold); the disturbance is evaluated at every RK4 stage on
     the stage's time and state, so it is integrated as the continuous-time model prescribes.
     ``tau_disturbance`` reports its value at the start of the step.
+
+    The step is the compiled :func:`armftc.engine.kernels.simplified_step`; with a
+    disturbance that is not one of armftc's (any callable), the same stages run from Python
+    so that the disturbance can be called at each of them.
     """
 
     name = "simplified"
 
     def __init__(self, params=None, *, dt: float = 1e-3, disturbance=None):
         super().__init__(params, dt=dt, disturbance=disturbance)
-        self._eta = np.zeros(4)
-        self._q = np.zeros(4)
+        p = self.params
+        self._mp = np.concatenate([p.m4, p.d4_linear, p.d4_quadratic]).astype(float)
+        self._state = np.zeros(8)                 # [eta, q]
+        self._ws = np.zeros(64)
+        self._buf = np.zeros(8)
 
     def _reset(self, eta, nu):
-        self._eta = eta.copy()
-        self._q = np.zeros(4) if nu is None else nu.copy()
-
-    def _deriv(self, t, eta, q, tau):
-        tau_u = self.disturbance_force(t, eta, q)
-        return _eta_dot(eta[3], q), model4.acceleration(self.params, q, tau, tau_u), tau_u
+        self._state[0:4] = eta
+        self._state[4:8] = 0.0 if nu is None else nu
 
     def _integrate(self, tau):
-        h, t, e, q = self.dt, self.t, self._eta, self._q
-        k1e, k1q, tau_u = self._deriv(t, e, q, tau)
-        k2e, k2q, _ = self._deriv(t + h / 2, e + h / 2 * k1e, q + h / 2 * k1q, tau)
-        k3e, k3q, _ = self._deriv(t + h / 2, e + h / 2 * k2e, q + h / 2 * k2q, tau)
-        k4e, k4q, _ = self._deriv(t + h, e + h * k3e, q + h * k3q, tau)
-        self._eta = e + h / 6 * (k1e + 2 * k2e + 2 * k3e + k4e)
-        self._q = q + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
+        tau = np.ascontiguousarray(tau, dtype=float)
+        kind = compiled_disturbance(self.disturbance)
+        if kind is not None:
+            tau_u = np.zeros(4)
+            kernels.simplified_step(self.t, self.dt, self._state[0:4], self._state[4:8], tau,
+                                    self._mp, kind[0], kind[1], tau_u, self._ws)
+        else:
+            tau_u = self._rk4_python(tau)
         self.tau_disturbance = tau_u
+
+    def _rk4_python(self, tau):
+        """The stages of simplified_step with a Python disturbance called at each."""
+        h, t, mp = self.dt, self.t, self._mp
+        e, q = self._state[0:4].copy(), self._state[4:8].copy()
+
+        def deriv(ts, es, qs):
+            tau_u = np.ascontiguousarray(self.disturbance_force(ts, es, qs), dtype=float)
+            ke, kq = np.empty(4), np.empty(4)
+            kernels.simplified_readout(es, qs, ke, np.empty(4))
+            kernels.model4_acceleration(mp[0:4], mp[4:8], mp[8:12], qs, tau, tau_u, kq)
+            return ke, kq, tau_u
+
+        k1e, k1q, tau_u = deriv(t, e, q)
+        k2e, k2q, _ = deriv(t + h / 2, e + h / 2 * k1e, q + h / 2 * k1q)
+        k3e, k3q, _ = deriv(t + h / 2, e + h / 2 * k2e, q + h / 2 * k2q)
+        k4e, k4q, _ = deriv(t + h, e + h * k3e, q + h * k3q)
+        self._state[0:4] = e + h / 6 * (k1e + 2 * k2e + 2 * k3e + k4e)
+        self._state[4:8] = q + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
+        return tau_u
 
     @property
     def eta(self):
-        return self._eta.copy()
+        return self._state[0:4].copy()
 
     @property
     def eta_dot(self):
-        return _eta_dot(self._eta[3], self._q)
+        out = np.empty(4)
+        kernels.simplified_readout(self._state[0:4], self._state[4:8], out, self._buf[4:8])
+        return out
 
     @property
     def nu(self):
-        return self._q.copy()
+        return self._state[4:8].copy()
 
     @property
     def nu4(self):
-        return self._q.copy()
+        return self._state[4:8].copy()

@@ -1,0 +1,51 @@
+"""MuJoCo's C functions that the compiled kernels call, loaded from the library that the
+``mujoco`` Python package ships (the same one its bindings use, so a model or data made in
+Python is the struct these functions take: ``MjModel._address``, ``MjData._address``).
+
+Only functions with plain pointer and number arguments are bound; the kernels call them
+directly, without the GIL.
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+
+import llvmlite.binding as llvm
+import mujoco
+from numba import types
+
+__all__ = ["library_path", "mj_step1", "mj_step2", "mj_jac", "mj_jacDot", "mj_fullM",
+           "mju_cholFactor", "mju_cholSolve"]
+
+
+def library_path() -> str:
+    """Path of the MuJoCo shared library inside the installed ``mujoco`` package."""
+    here = os.path.dirname(mujoco.__file__)
+    for pattern in ("libmujoco.so*", "libmujoco*.dylib", "mujoco*.dll"):
+        found = sorted(glob.glob(os.path.join(here, pattern)))
+        if found:
+            return found[0]
+    raise ImportError(f"no MuJoCo shared library next to {mujoco.__file__}")
+
+
+# Loaded into LLVM's symbol table and declared by name (not by address), so that the kernels
+# that call them can be cached on disk and reloaded in another process.
+llvm.load_library_permanently(library_path())
+_p = _i64 = types.intp          # pointers as integers: the same C ABI on the 64-bit platforms
+_i, _d, _void = types.int32, types.float64, types.void
+
+
+def _bind(name, restype, *argtypes):
+    return types.ExternalFunction(name, restype(*argtypes))
+
+
+mj_step1 = _bind("mj_step1", _void, _p, _p)
+mj_step2 = _bind("mj_step2", _void, _p, _p)
+#: mj_jac(m, d, jacp, jacr, point[3], body)
+mj_jac = _bind("mj_jac", _void, _p, _p, _p, _p, _p, _i)
+mj_jacDot = _bind("mj_jacDot", _void, _p, _p, _p, _p, _p, _i)
+#: mj_fullM(m, d, dst)  (MuJoCo >= 3.4 reads the inertia from d)
+mj_fullM = _bind("mj_fullM", _void, _p, _p, _p)
+mju_cholFactor = _bind("mju_cholFactor", _i, _p, _i, _d)
+mju_cholSolve = _bind("mju_cholSolve", _void, _p, _p, _p, _i)

@@ -1,0 +1,349 @@
+"""The closed loop of one vehicle as one compiled kernel (``closed_loop``), over a span of
+control steps, with the kernels of :mod:`armftc.engine.kernels`.
+
+Per control step k (t_k = t0 + k control_dt), as :func:`armftc.simulate` does in Python:
+read the plant's state, sample the reference, call the control law, keep row k if
+k % decimation == 0, step the plant ``substeps`` times under the saturated command (the
+disturbance evaluated at the start of each plant step, or at every RK4 stage on the 4-DOF
+model), keep the applied force and the disturbance, and update the online statistics (at
+the full rate, whatever the decimation).
+
+Row columns (``COLUMNS``): t, eta(4), eta_dot(4), eta_d(4), eta_d_dot(4), e(4), tau_cmd(4),
+tau_applied(4), tau_disturbance(4), position(3), quat(4), rpy(3), nu(nnu), then the
+controller's telemetry (ARM-FTC: s(4), phi_hat(32), integral(4); RISE: s(4), integral(4)).
+
+Online statistics ``acc`` (``ACC_*``): per-axis sums of e^2 over the run and over its
+second half, max |e|, saturated steps, sum of tau_applied^2, max |roll| and |pitch|, the last
+row with ||s|| above the reaching threshold, whether every ||s|| was finite, and the first
+row whose |roll| or |pitch| exceeds the capsize limit (with both angles there).
+
+Status codes (``STATUS``): 0 ran the span, 1 MuJoCo warning, 2 coupled mass matrix not
+positive definite, 3 non-finite state after a plant step, 4 non-finite command, 5 time went
+backwards in the controller.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from armftc.engine import kernels as K
+from armftc.engine.kernels import _jit
+
+# plant, controller, reference and disturbance kinds
+PLANT_SIMPLIFIED, PLANT_MUJOCO = 0, 1
+CTRL_ARMFTC, CTRL_RISE = 0, 1
+REF_HELIX, REF_CONSTANT = 0, 1
+DIST_NONE, DIST_PAPER = 0, 1
+
+STATUS = {0: "ok", 1: "MuJoCo warning", 2: "mass matrix not positive definite",
+          3: "non-finite state", 4: "non-finite command", 5: "time went backwards"}
+
+#: (name, width) of the row columns before nu and the telemetry
+_FIXED = (("t", 1), ("eta", 4), ("eta_dot", 4), ("eta_d", 4), ("eta_d_dot", 4), ("e", 4),
+          ("tau_cmd", 4), ("tau_applied", 4), ("tau_disturbance", 4), ("position", 3),
+          ("quat", 4), ("rpy", 3))
+C_NU = 43
+TELEMETRY = {CTRL_ARMFTC: (("s", 4), ("phi_hat", 32), ("integral", 4)),
+             CTRL_RISE: (("s", 4), ("integral", 4))}
+
+
+def columns(nnu: int, ctrl_kind: int) -> dict[str, slice]:
+    """Column slices of a row for a plant with ``nnu`` body velocities and a controller."""
+    out, c = {}, 0
+    for name, width in _FIXED + (("nu", nnu),) + TELEMETRY[ctrl_kind]:
+        out[name] = slice(c, c + width)
+        c += width
+    return out
+
+
+def row_width(nnu: int, ctrl_kind: int) -> int:
+    return columns(nnu, ctrl_kind)["integral"].stop
+
+
+ACC_SUM_E2, ACC_TAIL_E2, ACC_MAX_E, ACC_SAT, ACC_EFFORT = 0, 4, 8, 12, 16
+ACC_MAX_RP, ACC_LAST_ABOVE, ACC_S_FINITE, ACC_CAPSIZE_ROW, ACC_CAPSIZE_RP = 20, 22, 23, 24, 25
+ACC_SIZE = 27
+
+
+def new_acc() -> np.ndarray:
+    acc = np.zeros(ACC_SIZE)
+    acc[ACC_LAST_ABOVE] = -1.0
+    acc[ACC_S_FINITE] = 1.0
+    acc[ACC_CAPSIZE_ROW] = -1.0
+    return acc
+
+
+@_jit
+def _finite(x):
+    for i in range(x.shape[0]):
+        if not math.isfinite(x[i]):
+            return False
+    return True
+
+
+@_jit
+def accumulate(acc, k, tail0, eta_d, eta, tau, tau_max, s, rpy, reach_threshold,
+               capsize_rad):
+    """Online statistics of control step k (module docstring), before the plant moves."""
+    ss = 0.0
+    for i in range(4):
+        e = eta_d[i] - eta[i]
+        acc[ACC_SUM_E2 + i] += e * e
+        if k >= tail0:
+            acc[ACC_TAIL_E2 + i] += e * e
+        if abs(e) > acc[ACC_MAX_E + i]:
+            acc[ACC_MAX_E + i] = abs(e)
+        if abs(tau[i]) > tau_max[i]:
+            acc[ACC_SAT + i] += 1.0
+        ss += s[i] * s[i]
+    s_norm = math.sqrt(ss)
+    if not math.isfinite(s_norm):
+        acc[ACC_S_FINITE] = 0.0
+    elif s_norm > reach_threshold:
+        acc[ACC_LAST_ABOVE] = k
+    ar, ap = abs(rpy[0]), abs(rpy[1])
+    if ar > acc[ACC_MAX_RP]:
+        acc[ACC_MAX_RP] = ar
+    if ap > acc[ACC_MAX_RP + 1]:
+        acc[ACC_MAX_RP + 1] = ap
+    if acc[ACC_CAPSIZE_ROW] < 0 and (ar > capsize_rad or ap > capsize_rad):
+        acc[ACC_CAPSIZE_ROW] = k
+        acc[ACC_CAPSIZE_RP] = ar
+        acc[ACC_CAPSIZE_RP + 1] = ap
+
+
+@_jit
+def accumulate_effort(acc, tau_applied):
+    """Sum of tau_applied^2 of one control step (times control_dt: the control effort)."""
+    for i in range(4):
+        acc[ACC_EFFORT + i] += tau_applied[i] * tau_applied[i]
+
+
+@_jit
+def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
+                plant_kind, sstate, mp, sws,
+                ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat,
+                xquat, warning, hp, ws,
+                tau_max, ctrl_kind, g, cs, Z, cwork,
+                ref_kind, ref_p, dist_kind, dist_p,
+                reach_threshold, capsize_rad, rows, acc, buf):
+    """Run control steps k0 .. k1 - 1 of one vehicle (module docstring).
+
+    ``steps`` (1,) int64: the plant's step count (its time is steps dt), advanced here.
+    ``buf`` (64,): scratch. Returns (status, k): k is the first control step not finished
+    (k1 when the span ran), status as in STATUS."""
+    eta, eta_dot, nu4, rpy = buf[0:4], buf[4:8], buf[8:12], buf[12:16]
+    r_eta, r_dot, r_ddot = buf[16:20], buf[20:24], buf[24:28]
+    tau, tau_a, tau_u = buf[28:32], buf[32:36], buf[36:40]
+    s_eta, s_eta_dot, s_nu4, s_rpy = buf[40:44], buf[44:48], buf[48:52], buf[52:56]
+    nnu = 6 if (plant_kind == PLANT_MUJOCO and nv == 6) else 4
+    tail0 = n_rows // 2
+    tel_s = C_NU + nnu
+    for k in range(k0, k1):
+        t = t0 + k * control_dt
+        if plant_kind == PLANT_MUJOCO:
+            K.mj_readout(body, nnu == 6, xpos, xmat, xquat, ws, nv, eta, eta_dot, nu4, rpy)
+        else:
+            for i in range(4):
+                eta[i] = sstate[i]
+            K.simplified_readout(sstate[0:4], sstate[4:8], eta_dot, nu4)
+            rpy[0] = 0.0
+            rpy[1] = 0.0
+            rpy[2] = eta[3]
+        K.reference(ref_kind, t, ref_p, r_eta, r_dot, r_ddot)
+        if ctrl_kind == CTRL_ARMFTC:
+            bad = K.armftc_law(t, eta, eta_dot, nu4, r_eta, r_dot, r_ddot, tau_max, g, cs, Z,
+                               cwork, tau)
+        else:
+            bad = K.rise_law(t, eta, eta_dot, r_eta, r_dot, r_ddot, g, cs, cwork, tau)
+        if bad:
+            return 5, k
+        keep = k % decimation == 0
+        j = k // decimation
+        if keep:
+            row = rows[j]
+            row[0] = t
+            for i in range(4):
+                row[1 + i] = eta[i]
+                row[5 + i] = eta_dot[i]
+                row[9 + i] = r_eta[i]
+                row[13 + i] = r_dot[i]
+                row[17 + i] = r_eta[i] - eta[i]
+                row[21 + i] = tau[i]
+            if plant_kind == PLANT_MUJOCO:
+                for i in range(3):
+                    row[33 + i] = xpos[body, i]
+                for i in range(4):
+                    row[36 + i] = xquat[body, i]
+                nu6 = K.mj_nu6(ws)
+                if nnu == 6:
+                    for i in range(6):
+                        row[C_NU + i] = nu6[i]
+                else:
+                    row[C_NU] = nu6[0]
+                    row[C_NU + 1] = nu6[1]
+                    row[C_NU + 2] = nu6[2]
+                    row[C_NU + 3] = nu6[5]
+            else:
+                for i in range(3):
+                    row[33 + i] = eta[i]
+                row[36] = math.cos(0.5 * eta[3])
+                row[37] = 0.0
+                row[38] = 0.0
+                row[39] = math.sin(0.5 * eta[3])
+                for i in range(4):
+                    row[C_NU + i] = sstate[4 + i]
+            for i in range(3):
+                row[40 + i] = rpy[i]
+            if ctrl_kind == CTRL_ARMFTC:
+                for i in range(4):
+                    row[tel_s + i] = cs[72 + i]
+                    row[tel_s + 36 + i] = cs[i]
+                for i in range(32):
+                    row[tel_s + 4 + i] = cs[4 + i]
+            else:
+                for i in range(4):
+                    row[tel_s + i] = cs[12 + i]
+                    row[tel_s + 4 + i] = cs[i]
+        # the plant over one control period
+        if not _finite(tau):
+            return 4, k
+        K.saturate(tau, tau_max, tau_a)
+        for _ in range(substeps):
+            tp = steps[0] * dt
+            if plant_kind == PLANT_MUJOCO:
+                if dist_kind != DIST_NONE:
+                    K.mj_readout(body, nnu == 6, xpos, xmat, xquat, ws, nv, s_eta, s_eta_dot,
+                                 s_nu4, s_rpy)
+                K.disturbance(dist_kind, tp, s_eta, dist_p, tau_u)
+                st = K.mj_plant_step(ma, da, body, nv, qvel, qfrc_applied, qfrc_passive,
+                                     qfrc_bias, xpos, xmat, warning, hp, ws, tau_a, tau_u)
+                steps[0] += 1
+                if st != 0:
+                    return st, k
+                if not (_finite(xpos[body]) and _finite(K.mj_nu6(ws))
+                        and math.isfinite(K.mj_yaw(ws))):
+                    return 3, k
+            else:
+                K.simplified_step(tp, dt, sstate[0:4], sstate[4:8], tau_a, mp, dist_kind,
+                                  dist_p, tau_u, sws)
+                steps[0] += 1
+                if not _finite(sstate):
+                    return 3, k
+        # row k is complete: its statistics count
+        sv = cs[72:76] if ctrl_kind == CTRL_ARMFTC else cs[12:16]
+        accumulate(acc, k, tail0, r_eta, eta, tau, tau_max, sv, rpy, reach_threshold,
+                   capsize_rad)
+        accumulate_effort(acc, tau_a)
+        if keep:
+            row = rows[j]
+            for i in range(4):
+                row[25 + i] = tau_a[i]
+                row[29 + i] = tau_u[i]
+    return 0, k1
+
+
+# ----------------------------------------------------------------------------- Python side
+_NONE1 = np.zeros(1)
+_NONE2 = np.zeros((1, 1))
+_NONE_I = np.zeros(2, dtype=np.int32)[::2]   # strided, like MjData.warning.number
+_NONE_WS = K.mj_workspace(1)
+
+
+def plant_args(plant) -> tuple | None:
+    """The kernel arguments of a built-in plant (its own arrays, advanced in place), or None
+    for any other plant."""
+    from armftc.plants.mujoco import MujocoPlant
+    from armftc.plants.simplified import SimplifiedPlant
+
+    if type(plant) is SimplifiedPlant:
+        return (PLANT_SIMPLIFIED, plant._state, plant._mp, plant._ws,
+                0, 0, 0, 4, _NONE1, _NONE1, _NONE1, _NONE1, _NONE2, _NONE2, _NONE2, _NONE_I,
+                _NONE1, _NONE_WS)
+    if type(plant) is MujocoPlant:
+        qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat, warning = plant._views
+        return (PLANT_MUJOCO, _NONE1, _NONE1, _NONE1,
+                plant.model._address, plant.data._address, plant._body, plant.nv, qvel,
+                qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat, plant.data.xquat, warning,
+                plant._hp, plant._wsv)
+    return None
+
+
+def controller_args(controller) -> tuple | None:
+    """(kind, gains, state, Z, work) of a built-in controller, or None."""
+    from armftc.controllers.armftc import ARMFTC, KnownParameterFTC
+    from armftc.controllers.rise import RISE
+
+    if type(controller) in (ARMFTC, KnownParameterFTC, RISE):
+        return controller.kernel()
+    return None
+
+
+class Fused:
+    """The compiled closed loop of one (plant, controller, reference, disturbance), all of
+    them built-in; :meth:`build` returns None when one is not."""
+
+    def __init__(self, plant, pargs, cargs, rargs, dargs):
+        self.plant = plant
+        self.pargs, self.cargs, self.rargs, self.dargs = pargs, cargs, rargs, dargs
+        self.nnu = len(plant.nu)
+        self.columns = columns(self.nnu, cargs[0])
+        self.width = row_width(self.nnu, cargs[0])
+        self.buf = np.zeros(64)
+        self.steps = np.zeros(1, dtype=np.int64)
+
+    @classmethod
+    def build(cls, plant, controller, reference) -> "Fused | None":
+        from armftc.disturbances import compiled_disturbance
+        from armftc.references import compiled_reference
+
+        pargs, cargs = plant_args(plant), controller_args(controller)
+        rargs, dargs = compiled_reference(reference), compiled_disturbance(plant.disturbance)
+        if pargs is None or cargs is None or rargs is None or dargs is None:
+            return None
+        return cls(plant, pargs, cargs, rargs, dargs)
+
+    def run(self, k0, k1, n_rows, decimation, t0, control_dt, substeps, reach_threshold,
+            capsize_rad, rows, acc) -> tuple[int, int]:
+        """Control steps k0 .. k1 - 1 (see closed_loop); the plant's clock and last forces
+        follow."""
+        plant = self.plant
+        self.steps[0] = plant._n_steps
+        ckind, g, cs, Z, work = self.cargs
+        status, k = closed_loop(
+            k0, k1, n_rows, decimation, t0, control_dt, substeps, plant.dt, self.steps,
+            *self.pargs[:4], *self.pargs[4:], plant._tau_max, ckind, g, cs, Z, work,
+            self.rargs[0], self.rargs[1], self.dargs[0], self.dargs[1],
+            reach_threshold, capsize_rad, rows, acc, self.buf)
+        b = self.buf
+        steps = int(self.steps[0])
+        if status in (1, 2):      # the step that raised does not count, as in Plant.step
+            steps -= 1
+        plant._n_steps = steps
+        plant.t = steps * plant.dt
+        if k > k0 or status:
+            plant.tau_commanded = b[28:32].copy()
+            plant.tau_applied = b[32:36].copy()
+            plant.tau_disturbance = b[36:40].copy()
+        return int(status), int(k)
+
+    def error(self, status: int, k: int, controller_name: str) -> BaseException:
+        """The exception of a failed span, as the per-step plant would have raised it."""
+        from armftc.errors import SimulationDivergedError
+
+        plant = self.plant
+        if status == 4:
+            return SimulationDivergedError(plant.t, plant.state_vector(),
+                                           f"non-finite command tau = {self.buf[28:32]}")
+        if status == 5:
+            return ValueError(f"{controller_name}: time went backwards; call reset() "
+                              "between runs")
+        if status == 3:
+            return SimulationDivergedError(plant.t, plant.state_vector())
+        try:
+            plant.raise_status(status, plant.t + plant.dt)
+        except BaseException as exc:  # noqa: BLE001 - returned, raised by the caller
+            return exc
+        return RuntimeError(f"closed loop stopped with status {status}")

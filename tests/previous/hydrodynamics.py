@@ -1,0 +1,166 @@
+"""Hydrodynamic loads of the 6-DOF vehicle (docs/model.md section 8): where the added mass lives.
+
+About the body origin (centre of buoyancy, hydrodynamic reference point), in the body frame
+(FLU), with nu = [v, w] = [u, v, w, p, q, r]:
+
+    (M_RB + M_A) nu_dot + C_RB(nu) nu + C_A(nu) nu + D nu + d(nu) + g(eta) + tau_u = tau
+
+The rigid-body terms (M_RB, C_RB and the weight at the centre of gravity) belong to the
+physics engine. This module supplies everything else as a body-frame wrench on the origin:
+
+* ``w_nonacc(nu)`` = tau - tau_u - C_A(nu) nu - D nu - d(nu) + B R^T e_z, the part that does
+  not depend on the acceleration, with the Kirchhoff added-mass Coriolis term
+  C_A(nu) nu = [w x (M_A11 v); w x (M_A22 w) + v x (M_A11 v)] (M_A = diag(added_mass)),
+  linear plus quadratic diagonal drag, buoyancy B upward at the origin and the thrust
+  [X, Y, Z, 0, 0, N] minus the disturbance, both at the origin;
+* the added-mass reaction -M_A nu_dot, which depends on the acceleration being computed.
+
+Exact added mass (no acceleration from the previous step): with T (6 x nv) mapping the
+generalized velocity to nu (nu = T qvel) and b the velocity-product term
+(nu_dot = T qacc + b), the total wrench w = w_nonacc - M_A (T qacc + b) enters joint space as
+T^T w. The engine's equation M_q qacc + qfrc_bias = qfrc_applied then becomes
+
+    (M_q + T^T M_A T) qacc = T^T (w_nonacc - M_A b) - qfrc_bias            (coupled solve)
+
+and the joint force handed back to the engine is qfrc_applied = T^T (w_nonacc - M_A nu_dot),
+with nu_dot from that solve, so the engine's own qacc equals the solved one to round-off.
+See :class:`AddedMassCoupling` and :mod:`armftc.plants.mujoco` for how T and b are obtained.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from armftc.params import AUVParams
+
+__all__ = ["Hydrodynamics", "AddedMassCoupling", "kinetic_energy"]
+
+
+class Hydrodynamics:
+    """Acceleration-independent hydrodynamic wrench and the added-mass matrix of ``params``.
+
+    ``added_mass`` (6,) is the diagonal of M_A about the origin in kg and kg m^2;
+    ``linear_damping``, ``quadratic_damping`` (6,) and ``buoyancy`` (N) come from
+    :class:`~armftc.params.AUVParams`.
+    """
+
+    def __init__(self, params: AUVParams):
+        self.params = params
+        self.added_mass = np.array(params.added_mass, dtype=float)
+        self._a = tuple(params.added_mass)    # python floats for the scalar cross products
+        self.linear_damping = np.array(params.linear_damping, dtype=float)
+        self.quadratic_damping = np.array(params.quadratic_damping, dtype=float)
+        self.buoyancy = float(params.buoyancy_force)
+        self._abs = np.empty(6)
+        self._drag = np.empty(6)
+
+    def added_mass_coriolis(self, nu) -> np.ndarray:
+        """C_A(nu) nu = [w x (M_A11 v); w x (M_A22 w) + v x (M_A11 v)], body frame (6,)."""
+        out = np.empty(6)
+        self._coriolis_into(out, nu)
+        return out
+
+    def _coriolis_into(self, out: np.ndarray, nu) -> None:
+        a = self._a
+        u, v, w, p, q, r = nu.tolist() if isinstance(nu, np.ndarray) else map(float, nu)
+        # P = M_A11 v (linear momentum of the water), H = M_A22 w (its angular momentum)
+        px, py, pz = a[0] * u, a[1] * v, a[2] * w
+        hx, hy, hz = a[3] * p, a[4] * q, a[5] * r
+        out[0] = q * pz - r * py                      # (w x P)
+        out[1] = r * px - p * pz
+        out[2] = p * py - q * px
+        out[3] = q * hz - r * hy + v * pz - w * py    # (w x H) + (v x P)
+        out[4] = r * hx - p * hz + w * px - u * pz
+        out[5] = p * hy - q * hx + u * py - v * px
+
+    def damping(self, nu) -> np.ndarray:
+        """D nu + d(nu): linear plus quadratic drag (diagonal), body frame (6,)."""
+        nu = np.asarray(nu, dtype=float)
+        return self.linear_damping * nu + self.quadratic_damping * nu * np.abs(nu)
+
+    def nonacc_wrench(self, nu, up_body, force, out: np.ndarray | None = None) -> np.ndarray:
+        """w_nonacc = force - C_A(nu) nu - D nu - d(nu) + B up_body, body frame (6,).
+
+        Args:
+          nu: (6,) body velocity [u, v, w, p, q, r] at the origin.
+          up_body: (3,) world up (+z) expressed in the body frame, R^T e_z.
+          force: (6,) body-frame wrench at the origin from thrust and disturbance,
+            [X - X_u, Y - Y_u, Z - Z_u, 0, 0, N - N_u].
+          out: optional (6,) buffer.
+        """
+        if out is None:
+            out = np.empty(6)
+        self._coriolis_into(out, nu)
+        np.abs(nu, out=self._abs)
+        np.multiply(self._abs, self.quadratic_damping, out=self._drag)
+        self._drag += self.linear_damping
+        self._drag *= nu                      # (D + d |nu|) nu
+        out += self._drag
+        np.subtract(force, out, out=out)      # force - C_A nu - D nu - d(nu)
+        b = self.buoyancy
+        out[0] += b * up_body[0]
+        out[1] += b * up_body[1]
+        out[2] += b * up_body[2]
+        return out
+
+
+class AddedMassCoupling:
+    """The coupled solve of the module docstring for an engine with ``nv`` generalized
+    velocities: joint-space added mass T^T M_A T and the force that realises it.
+
+    Preallocates its buffers; ``solve`` allocates nothing.
+    """
+
+    def __init__(self, added_mass, nv: int):
+        self.added_mass = np.array(added_mass, dtype=float)
+        self.nv = int(nv)
+        self.matrix = np.empty((nv, nv))     # M_q + T^T M_A T (its Cholesky factor after solve)
+        self._mat = np.empty((6, nv))        # M_A T
+        self._w = np.empty(6)
+        self._rhs = np.empty(nv)
+        self.qacc = np.zeros(nv)             # solved generalized acceleration
+        self.nu_dot = np.zeros(6)            # body acceleration T qacc + b
+        self.qfrc = np.zeros(nv)             # T^T (w_nonacc - M_A nu_dot)
+
+    def solve(self, mass_matrix, T, b, w_nonacc, qfrc_other) -> np.ndarray:
+        """Solve (M_q + T^T M_A T) qacc = T^T (w_nonacc - M_A b) + qfrc_other.
+
+        Args:
+          mass_matrix: (nv, nv) the engine's joint-space inertia M_q (rigid body).
+          T: (6, nv) body velocity Jacobian at the origin, nu = T qvel.
+          b: (6,) velocity-product term, nu_dot = T qacc + b.
+          w_nonacc: (6,) acceleration-independent hydrodynamic wrench (body frame).
+          qfrc_other: (nv,) the engine's other smooth forces, qfrc_passive - qfrc_bias
+            (gravity and rigid-body Coriolis are inside qfrc_bias).
+
+        Returns ``qfrc`` (nv,): the joint force T^T (w_nonacc - M_A nu_dot) to hand to the
+        engine as qfrc_applied; ``qacc`` and ``nu_dot`` are kept as attributes.
+        """
+        a = self.added_mass
+        np.multiply(a[:, None], T, out=self._mat)
+        np.matmul(T.T, self._mat, out=self.matrix)
+        self.matrix += mass_matrix
+        np.multiply(a, b, out=self._w)
+        np.subtract(w_nonacc, self._w, out=self._w)      # w_nonacc - M_A b
+        np.matmul(T.T, self._w, out=self._rhs)
+        self._rhs += qfrc_other
+        # the matrix is symmetric positive definite: Cholesky in place (MuJoCo's, ~1 us)
+        rank = mujoco.mju_cholFactor(self.matrix, 0.0)
+        if rank < self.nv:
+            raise np.linalg.LinAlgError(
+                f"joint-space mass matrix with added mass is not positive definite "
+                f"(rank {rank} < {self.nv})")
+        mujoco.mju_cholSolve(self.qacc, self.matrix, self._rhs)
+        np.matmul(T, self.qacc, out=self.nu_dot)
+        self.nu_dot += b
+        np.multiply(a, self.nu_dot, out=self._w)
+        np.subtract(w_nonacc, self._w, out=self._w)      # w_nonacc - M_A nu_dot
+        np.matmul(T.T, self._w, out=self.qfrc)
+        return self.qfrc
+
+
+def kinetic_energy(params: AUVParams, nu) -> np.ndarray:
+    """nu^T (M_RB + M_A) nu / 2 about the origin (rigid body plus added mass), nu (..., 6)."""
+    nu = np.asarray(nu, dtype=float)
+    return 0.5 * np.einsum("...i,ij,...j->...", nu, params.mass_matrix, nu)
