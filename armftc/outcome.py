@@ -133,6 +133,16 @@ def _capsize(result, n: int, limit_deg: float) -> tuple[float, str] | None:
     """(time, "roll 61.2 deg > 60 deg") of the first filled row beyond the limit, or None."""
     if n == 0:
         return None
+    online = getattr(result, "online", None) or {}
+    if online.get("capsize_deg") == limit_deg and online.get("steps") is not None:
+        # the run's own record of every control step, whatever rows it kept
+        if online["capsize_row"] is None:
+            return None
+        rp = np.asarray(online["capsize_rp"], dtype=float)
+        over = rp > math.radians(limit_deg)
+        parts = [f"{name} {_deg(math.degrees(rp[i]))} deg"
+                 for i, name in enumerate(("roll", "pitch")) if over[i]]
+        return float(online["capsize_t"]), f"{' and '.join(parts)} > {limit_deg:g} deg"
     rp = np.abs(np.asarray(result.rpy[:n, :2], dtype=float))
     with np.errstate(invalid="ignore"):
         over = rp > math.radians(limit_deg)  # in radians, as recorded; NaN compares False
@@ -149,6 +159,9 @@ def _failure_time(result, n: int) -> float:
     """Simulated time of a failure at control step n: where the plant stood when it raised
     (the runner's note says the same, ``plant.t``)."""
     t0 = float(result.t[0]) if n and math.isfinite(result.t[0]) else 0.0
+    steps = (getattr(result, "online", None) or {}).get("steps")
+    if steps is not None:         # control steps done, whatever rows were kept
+        return t0 + steps * float(result.control_dt)
     return t0 + n * float(result.control_dt)
 
 
@@ -168,7 +181,11 @@ def _diverged_parts(message: str) -> tuple[float | None, str]:
 
 
 def _tail_rms(result, n: int) -> np.ndarray:
-    """Per-axis RMS of the error over rows n // 2 .. n - 1, as metrics["rms_error_tail"]."""
+    """Per-axis RMS of the error over rows n // 2 .. n - 1, as metrics["rms_error_tail"]
+    (that metric itself where the run computed it: from every control step)."""
+    tail = (getattr(result, "metrics", None) or {}).get("rms_error_tail")
+    if tail is not None:
+        return np.asarray(tail, dtype=float)
     e = np.asarray(result.e[:n], dtype=float)[n // 2:]
     if len(e) == 0:
         return np.full(4, np.nan)

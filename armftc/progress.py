@@ -50,7 +50,7 @@ class Progress:
         self._update(k + 1, result, now)
 
     def _update(self, n: int, result, now: float) -> None:
-        t = n * result.control_dt
+        t = n * result.row_dt
         self._bar.set_postfix_str(f"{t / max(now - self._wall0, 1e-9):.1f}x real time",
                                   refresh=False)
         self._bar.update(round(t - self._bar.n, 6))

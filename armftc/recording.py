@@ -382,7 +382,7 @@ class RerunLogger:
         """The flown path as a line strip, one row every ``trail_period`` simulated seconds
         (and, with ``final``, one at the last row), each holding the path up to then, thinned
         to at most 20 points per simulated second."""
-        cdt = result.control_dt
+        cdt = result.row_dt
         stride = max(1, int(round(0.05 / cdt)))
         last = n - 1
         rows = []
@@ -406,7 +406,7 @@ class RerunLogger:
             self.send_pending(result, final=True)
             n = result.n
             if n and self.reference is None:  # thinned to 50 points per simulated second
-                stride = max(1, int(round(0.02 / result.control_dt)))
+                stride = max(1, int(round(0.02 / result.row_dt)))
                 pts = result.eta_d[:n:stride, :3]
                 if (n - 1) % stride:
                     pts = np.vstack([pts, result.eta_d[n - 1, :3]])

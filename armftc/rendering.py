@@ -417,8 +417,8 @@ class FrameRenderer:
     def on_step(self, k: int, plant, result) -> None:
         if not self.available or self._next >= self._n_frames:
             return
-        # frames j with t_k <= t0 + j / rate < t_k + control_dt show row k
-        t_end = result.t[k] - self._t0 + result.control_dt
+        # frames j with t_k <= t0 + j / rate < t_k + row_dt show row k
+        t_end = result.t[k] - self._t0 + result.row_dt
         while self._next < self._n_frames and self._next / self.rate < t_end - _EPS:
             self._poses.append(np.concatenate([result.position[k], result.quat[k]]))
             self.times.append(self._t0 + self._next / self.rate)

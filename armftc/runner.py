@@ -37,7 +37,8 @@ from armftc.errors import SimulationDivergedError
 from armftc.plants.base import Plant
 from armftc.references import Reference
 
-__all__ = ["SimulationResult", "Observer", "simulate", "control_steps", "controller_telemetry"]
+__all__ = ["SimulationResult", "Observer", "simulate", "control_steps", "controller_telemetry",
+           "KeepResult"]
 
 
 class Observer(Protocol):
@@ -84,6 +85,11 @@ class SimulationResult:
     #: Statistics of every control step, kept by the compiled loop whatever the decimation
     #: (armftc.engine.loop: ``capsize_row`` and ``capsize_rp`` for ``capsize_deg``), or {}.
     online: dict = dataclasses.field(default_factory=dict)
+
+    @property
+    def row_dt(self) -> float:
+        """Simulated seconds between two rows: control_dt times the decimation."""
+        return self.control_dt * self.decimation
 
     @property
     def s(self) -> np.ndarray:
@@ -136,6 +142,21 @@ class SimulationResult:
                 setattr(out, f.name, v[:n].copy())
         out.telemetry = {k: v[:n].copy() for k, v in self.telemetry.items()}
         return out
+
+
+class KeepResult:
+    """Observer that keeps the result, also of a run that raised."""
+
+    result = None
+
+    def on_start(self, plant, controller, result, recording=None):
+        self.result = result
+
+    def on_step(self, k, plant, result):
+        pass
+
+    def on_end(self, result, error):
+        self.result = result
 
 
 def controller_telemetry(controller) -> dict[str, np.ndarray]:
@@ -222,8 +243,9 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
         that log use the global recording, or none).
       reach_threshold: ||s|| level that defines the reaching time metric.
       decimation: keep every n-th control step in the result (row j is step j n), so that a
-        long run's memory stays bounded; the metrics still see every step
-        (:func:`armftc.metrics.online_metrics` when n > 1).
+        long run's memory stays bounded. The metrics see every step whatever n: they are
+        summed as the run goes (:func:`armftc.metrics.online_metrics`), so they do not
+        depend on n, nor on the engine.
       engine: "auto" runs the compiled loop (:mod:`armftc.engine.loop`) when the plant, the
         controller, the reference and the disturbance are all armftc's own, and the Python
         loop otherwise; "python" always runs the Python loop (same answers, slower).
@@ -312,7 +334,7 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
         if not isinstance(exc, SimulationDivergedError) and isinstance(exc, FloatingPointError):
             error = SimulationDivergedError(plant.t, plant.state_vector(), str(exc))
     finally:
-        from armftc.metrics import compute_metrics, online_metrics  # local: imports the result
+        from armftc.metrics import online_metrics  # local: metrics imports the result type
         from armftc.engine import loop as L
         sim_wall = clock() - wall0 - sum(obs_time)  # the loop itself, without the observers
         row = int(acc[L.ACC_CAPSIZE_ROW])
@@ -322,12 +344,8 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
                          "capsize_rp": [float(v) for v in
                                         acc[L.ACC_CAPSIZE_RP:L.ACC_CAPSIZE_RP + 2]],
                          "steps": steps_done[0]}
-        if decimation == 1:
-            result.metrics = compute_metrics(result, wall_time=sim_wall,
-                                             reach_threshold=reach_threshold)
-        else:
-            result.metrics = online_metrics(result, acc, steps_done[0], n_rows, t0=t0_plant,
-                                            wall_time=sim_wall, reach_threshold=reach_threshold)
+        result.metrics = online_metrics(result, acc, steps_done[0], n_rows, t0=t0_plant,
+                                        wall_time=sim_wall, reach_threshold=reach_threshold)
         for i, obs in enumerate(observers):  # metrics first, so that observers record them
             c0 = clock()
             try:

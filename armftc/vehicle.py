@@ -30,7 +30,7 @@ import numpy as np
 from armftc.assets import model_path
 from armftc.params import AUVParams
 
-__all__ = ["Vehicle", "DEFAULT_MODELS", "BODY"]
+__all__ = ["Vehicle", "DEFAULT_MODELS", "BODY", "write_params"]
 
 #: Model file of each plant ``dof`` (inside the package's ``models/``).
 DEFAULT_MODELS = {6: "auv.xml", 4: "auv_4dof.xml"}
@@ -63,6 +63,17 @@ def _compiled(path: str, mtime_ns: int, size: int, not_simple: str | None) -> mu
         first = str(exc).strip().splitlines()
         reason = first[0] if first else type(exc).__name__
         raise ValueError(f"could not load MJCF model {path}: {reason}") from None
+
+
+def write_params(model: mujoco.MjModel, body_id: int, params: AUVParams) -> None:
+    """Write the rigid body of ``params`` into a compiled model: mass, inertia and CG of the
+    body (principal axes = body axes) and gravity. Run ``mj_setConst`` afterwards for the
+    constants derived from them."""
+    model.body_mass[body_id] = params.mass
+    model.body_inertia[body_id] = params.inertia
+    model.body_ipos[body_id] = params.cg
+    model.body_iquat[body_id] = (1.0, 0.0, 0.0, 0.0)   # principal axes = body axes
+    model.opt.gravity[:] = (0.0, 0.0, -params.gravity)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -106,11 +117,7 @@ class Vehicle:
             # CG written below would break it (MuJoCo stops with a FatalError, or couples
             # nothing). Compile again with the flag off.
             m = _compile(path, not_simple=body)
-        m.body_mass[b] = params.mass
-        m.body_inertia[b] = params.inertia
-        m.body_ipos[b] = params.cg
-        m.body_iquat[b] = (1.0, 0.0, 0.0, 0.0)   # principal axes = body axes
-        m.opt.gravity[:] = (0.0, 0.0, -params.gravity)
+        write_params(m, b, params)
         return cls(path=path, model=m, params=params, body=body)
 
     # ------------------------------------------------------------------ structure

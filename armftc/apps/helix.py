@@ -75,7 +75,8 @@ def build_parser() -> argparse.ArgumentParser:
                              "fast = none; auto (default) = full on a GPU, fast on a CPU "
                              "rasterizer")
     parser.add_argument("--decimation", type=positive_int, default=10,
-                        help="log every N-th control step to Rerun (default 10)")
+                        help="keep and log every N-th control step (default 10; the "
+                             "metrics see every step)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     rr.script_add_args(parser)
     parser.set_defaults(save="helix.rrd")
@@ -139,7 +140,9 @@ def _main(argv: list[str] | None) -> int:
     from armftc.recording import RerunLogger, make_blueprint
     from armftc.rendering import FrameRenderer
 
-    logger = RerunLogger(decimation=args.decimation, reference=reference, vehicle=vehicle)
+    # rows are kept every --decimation control steps (memory bounded by the duration / N),
+    # and the logger logs every kept row
+    logger = RerunLogger(decimation=1, reference=reference, vehicle=vehicle)
     renderer = None
     if not args.no_render:
         renderer = FrameRenderer(vehicle=vehicle, rate=args.fps, width=args.width,
@@ -158,7 +161,8 @@ def _main(argv: list[str] | None) -> int:
     try:
         result = armftc.simulate(plant, controller, reference, args.duration,
                                  disturbance=disturbance, control_dt=control_dt, eta0=eta0,
-                                 observers=observers, recording=rec)
+                                 observers=observers, recording=rec,
+                                 decimation=args.decimation)
     except armftc.SimulationDivergedError as exc:
         print(f"{_prog()}: {exc}", file=sys.stderr)
         if logger.outcome is not None:  # classified by the logger's on_end

@@ -26,7 +26,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
-from armftc.campaign.run import row_columns, run_one
+from armftc.campaign.run import row_columns, run_chunk
 from armftc.campaign.spec import CampaignSpec
 
 __all__ = ["run_campaign", "load_results", "read_manifest", "chunks_of", "CampaignResult"]
@@ -149,7 +149,7 @@ def chunks_of(indices: list[int], size: int) -> list[list[int]]:
 
 def _run_chunk(spec_dict: dict, indices: list[int]) -> list[dict]:
     spec = CampaignSpec.from_dict(spec_dict)
-    return [run_one(spec, i) for i in indices]
+    return run_chunk(spec, indices)
 
 
 class _InterruptGuard:

@@ -11,8 +11,10 @@ import time
 import numpy as np
 
 from armftc.campaign.spec import CampaignSpec, RunSpec
+from armftc.runner import KeepResult
 
-__all__ = ["RunSetup", "build_run", "run_one", "KeepResult", "row_columns", "METRIC_COLUMNS", "WALL_KEYS"]
+__all__ = ["RunSetup", "build_run", "run_one", "run_chunk", "KeepResult", "row_columns",
+           "METRIC_COLUMNS", "WALL_KEYS", "decimation_of"]
 
 _AXES = ("x", "y", "z", "psi")
 _THRUST = ("X", "Y", "Z", "N")
@@ -44,8 +46,10 @@ class RunSetup:
     vehicle: object        # armftc.Vehicle of the MuJoCo plants (the drawn vehicle), or None
 
 
-def build_run(spec: CampaignSpec, index: int) -> RunSetup:
-    """Plant, controller, reference, disturbance and initial pose of run ``index``."""
+def build_run(spec: CampaignSpec, index: int, *, plant: bool = True) -> RunSetup:
+    """Plant, controller, reference, disturbance and initial pose of run ``index``
+    (``plant=False``: without building the plant and its vehicle, for a batch, which
+    simulates ``drawn.params`` on a plant of its own)."""
     import armftc
     from armftc.controllers import make_controller
 
@@ -57,7 +61,9 @@ def build_run(spec: CampaignSpec, index: int) -> RunSetup:
     drawn = spec.parsed_uncertainty().scaled(level).draw(nominal, rng)
     plant_name = f["plant"]
     vehicle = None
-    if plant_name == "simplified":
+    if not plant:
+        plant = None
+    elif plant_name == "simplified":
         plant = armftc.make_plant("simplified", drawn.params, dt=spec.dt)
     else:
         vehicle = armftc.Vehicle.load(params=drawn.params,
@@ -71,21 +77,6 @@ def build_run(spec: CampaignSpec, index: int) -> RunSetup:
     eta0 = np.asarray(spec.eta0, dtype=float) + drawn.eta0_offset
     return RunSetup(run, plant, controller, spec.reference(f), disturbance, eta0, nominal,
                     drawn, vehicle)
-
-
-class KeepResult:
-    """Observer that keeps the result, also of a run that raised."""
-
-    result = None
-
-    def on_start(self, plant, controller, result, recording=None):
-        self.result = result
-
-    def on_step(self, k, plant, result):
-        pass
-
-    def on_end(self, result, error):
-        self.result = result
 
 
 def _flatten(metrics: dict) -> dict:
@@ -110,7 +101,8 @@ PATH_PERIOD = 0.1
 def flown_path(result) -> list[float]:
     """The flown path every PATH_PERIOD simulated seconds (rows 0, s, 2s, ...), flattened
     [x0, y0, z0, x1, ...] (for the campaign recording)."""
-    stride = max(1, int(round(PATH_PERIOD / result.control_dt)))
+    row_dt = result.control_dt * getattr(result, "decimation", 1)
+    stride = max(1, int(round(PATH_PERIOD / row_dt)))
     return [float(v) for v in result.position[:result.n:stride].ravel()]
 
 
@@ -141,29 +133,58 @@ def _factor_value(v):
     return v if isinstance(v, (str, int, float, bool)) else json.dumps(v)
 
 
+def decimation_of(spec: CampaignSpec) -> int:
+    """Control steps per kept row in a campaign's runs: one row every PATH_PERIOD (the flown
+    path's sampling) where that is a whole number of control periods, else every step."""
+    n = PATH_PERIOD / (spec.dt if spec.control_dt is None else spec.control_dt)
+    return int(round(n)) if round(n) >= 1 and abs(n - round(n)) < 1e-9 else 1
+
+
 def run_one(spec: CampaignSpec, index: int) -> dict:
-    """Run ``index`` of ``spec`` and its results row. A run that diverges or raises is a
-    row with that outcome (KeyboardInterrupt and SystemExit still propagate)."""
-    import armftc
+    """Run ``index`` of ``spec`` and its results row (:func:`run_chunk` of that run)."""
+    return run_chunk(spec, [index])[0]
+
+
+def run_chunk(spec: CampaignSpec, indices, *, threads: int = 1) -> list[dict]:
+    """The results rows of runs ``indices`` of ``spec``, in that order, simulated as one
+    batch per plant (:func:`armftc.batch.simulate_batch` on ``threads`` threads). A run that
+    diverges or raises is a row with that outcome (KeyboardInterrupt and SystemExit still
+    propagate)."""
+    from armftc.batch import BatchRun, simulate_batch
+
+    rows, groups = {}, {}
+    for index in indices:
+        c0 = time.perf_counter()
+        run = spec.run(index)
+        row = {"run": index, "point": run.point, "draw": run.draw}
+        row.update({f"factor_{k}": _factor_value(v) for k, v in run.factors.items()})
+        try:
+            setup = build_run(spec, index, plant=False)
+        except Exception as exc:  # noqa: BLE001 - a failed run is a row, not the campaign's end
+            rows[index] = _finish_row(spec, row, None, exc, None, time.perf_counter() - c0)
+            continue
+        row.update({f"drawn_{k}": float(v) for k, v in setup.drawn.values.items()})
+        groups.setdefault(run.factors["plant"], []).append(
+            (index, row, setup, time.perf_counter() - c0))
+    for plant, items in groups.items():
+        batch = simulate_batch(
+            plant, [BatchRun(s.controller, s.reference, s.disturbance, s.drawn.params, s.eta0)
+                    for _, _, s, _ in items],
+            spec.duration, dt=spec.dt, control_dt=spec.control_dt, threads=threads,
+            decimation=decimation_of(spec), reach_threshold=spec.reach_threshold,
+            capsize_deg=spec.thresholds().capsize_deg)
+        for (index, row, setup, setup_s), result, error in zip(items, batch.results,
+                                                               batch.errors):
+            wall = setup_s + (0.0 if result is None else result.timings.get("total", 0.0))
+            rows[index] = _finish_row(spec, row, result, error, setup, wall)
+    return [rows[i] for i in indices]
+
+
+def _finish_row(spec, row, result, error, setup, wall_s) -> dict:
     from armftc.outcome import classify
 
-    c0 = time.perf_counter()
-    run = spec.run(index)
-    row = {"run": index, "point": run.point, "draw": run.draw}
-    row.update({f"factor_{k}": _factor_value(v) for k, v in run.factors.items()})
-    keep, error, setup = KeepResult(), None, None
-    try:
-        setup = build_run(spec, index)
-        row.update({f"drawn_{k}": float(v) for k, v in setup.drawn.values.items()})
-        armftc.simulate(setup.plant, setup.controller, setup.reference, spec.duration,
-                        disturbance=setup.disturbance, control_dt=spec.control_dt,
-                        eta0=setup.eta0, observers=[keep],
-                        reach_threshold=spec.reach_threshold)
-    except Exception as exc:  # noqa: BLE001 - a failed run is a row, not the campaign's end
-        error = exc
     for k in _drawn_values(spec):
         row.setdefault(f"drawn_{k}", math.nan)
-    result = keep.result
     metrics = {} if result is None else dict(result.metrics)
     row.update(_flatten(metrics))
     if result is not None:
@@ -175,7 +196,7 @@ def run_one(spec: CampaignSpec, index: int) -> dict:
                    outcome_detail=_one_line(error))
     row["completed"] = bool(metrics.get("completed", False))
     row["error"] = "" if error is None else _one_line(error)
-    row["run_wall_s"] = time.perf_counter() - c0
+    row["run_wall_s"] = wall_s
     # the metrics as helix.py --metrics writes them, less the wall-clock ones (so that the
     # same run gives the same text on any machine and any number of workers)
     row["metrics_json"] = json.dumps({k: v for k, v in metrics.items() if k not in WALL_KEYS})

@@ -37,9 +37,9 @@ import numpy as np
 from armftc.errors import SimulationDivergedError
 from armftc.engine import kernels
 from armftc.hydrodynamics import Hydrodynamics
-from armftc.params import DOF4
+from armftc.params import DOF4, AUVParams
 from armftc.plants.base import Plant
-from armftc.vehicle import DEFAULT_MODELS, Vehicle
+from armftc.vehicle import DEFAULT_MODELS, Vehicle, write_params
 
 __all__ = ["MujocoPlant", "DEFAULT_MODELS"]
 
@@ -110,6 +110,20 @@ class MujocoPlant(Plant):
         self._views = (d.qvel, d.qfrc_applied, d.qfrc_passive, d.qfrc_bias, d.xpos, d.xmat,
                        d.warning.number)
         self._buf = np.zeros(16)                  # eta, eta_dot, nu4, rpy of the read-out
+        self.reset()
+
+    def set_params(self, params) -> None:
+        """Simulate another vehicle on the same model: write the rigid body of ``params``
+        into this plant's model (as :meth:`Vehicle.load` does), its hydrodynamics and
+        thrust limits, then reset. A batch reuses one plant per thread this way."""
+        if not isinstance(params, AUVParams):
+            raise ValueError(f"params: expected AUVParams, got {type(params).__name__}")
+        write_params(self.model, self._body, params)
+        mujoco.mj_setConst(self.model, self.data)
+        self.params = params
+        self._tau_max = params.tau_max_array
+        self.hydrodynamics = Hydrodynamics(params)
+        self._hp = self.hydrodynamics.packed
         self.reset()
 
     # ------------------------------------------------------------------ state

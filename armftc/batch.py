@@ -1,0 +1,211 @@
+"""Many vehicles at once: :func:`simulate_batch` runs N closed loops, each with its own
+vehicle parameters, controller, reference, disturbance and initial state, on a pool of
+threads, and returns one :class:`~armftc.SimulationResult` (with its metrics) per vehicle.
+
+    runs = [BatchRun(ARMFTC(nominal), params=drawn[i], eta0=(0, 1, 0, 0)) for i in range(N)]
+    batch = simulate_batch("mujoco", runs, duration=60.0, threads=2, decimation=100)
+    batch.results[i].metrics["rms_error"], batch.errors[i], batch.steps_per_second
+
+How it runs. Vehicles do not interact, so the batch advances each vehicle over its whole
+run before taking the next: every thread owns one plant (one MuJoCo model and data, the
+model's rigid body rewritten for each vehicle with :meth:`MujocoPlant.set_params`) and
+calls :func:`armftc.simulate` on it, whose compiled loop releases the GIL; the threads
+take vehicles from a shared queue. The answers are those of ``simulate`` on a plant built
+for that vehicle, bit for bit, whatever the number of threads and the order in which they
+finish (tested).
+
+A vehicle whose controller, reference or disturbance is not one of armftc's runs through
+the Python loop of ``simulate`` (the per-vehicle fallback: same answers, holding the GIL,
+about 30 times slower). A vehicle that diverges or raises stops alone: its error is in
+``errors[i]`` and its partial result in ``results[i]``; the others run on.
+
+Memory: each result keeps every ``decimation``-th control step (89 floats a row for ARM-FTC
+on the 6-DOF plant); the metrics are computed from every step.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+from typing import Sequence
+
+import numpy as np
+
+from armftc.params import AUVParams
+from armftc.references import Helix
+from armftc.runner import KeepResult
+
+__all__ = ["BatchRun", "BatchResult", "simulate_batch", "PLANTS"]
+
+#: Plants a batch can simulate.
+PLANTS = ("simplified", "mujoco-4dof", "mujoco")
+
+
+@dataclasses.dataclass
+class BatchRun:
+    """One vehicle of a batch.
+
+    controller: an object with ``reset()`` and ``__call__`` (armftc's own run compiled).
+    reference: ``reference(t)``; default the paper's helix.
+    disturbance: ``disturbance(t, eta, nu)`` or None.
+    params: the plant's vehicle (None: the batch's ``params``).
+    eta0, nu0: initial pose (default reference(0)) and body velocity.
+    """
+
+    controller: object
+    reference: object = dataclasses.field(default_factory=Helix)
+    disturbance: object = None
+    params: AUVParams | None = None
+    eta0: object = None
+    nu0: object = None
+
+
+@dataclasses.dataclass
+class BatchResult:
+    """Per-vehicle results of :func:`simulate_batch`, in the order of the runs."""
+
+    results: list            # SimulationResult per vehicle (partial where it failed)
+    errors: list             # the exception each vehicle raised, or None
+    wall_s: float            # wall-clock seconds of the whole batch
+    threads: int
+    control_steps: int       # control steps simulated, all vehicles together
+
+    @property
+    def steps_per_second(self) -> float:
+        """Vehicle control steps per wall-clock second."""
+        return self.control_steps / self.wall_s if self.wall_s > 0 else math.nan
+
+    @property
+    def metrics(self) -> list[dict]:
+        return [r.metrics if r is not None else {} for r in self.results]
+
+    def failed(self) -> list[int]:
+        """Indices of the vehicles that raised."""
+        return [i for i, e in enumerate(self.errors) if e is not None]
+
+
+def _check_threads(threads) -> int:
+    import os
+    if threads is None:
+        return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
+                   else (os.cpu_count() or 1))
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
+        raise ValueError(f"threads: expected an integer >= 1 (or None: all cores), got "
+                         f"{threads!r}")
+    return int(threads)
+
+
+def _plant_factory(plant: str, params: AUVParams, dt: float, model):
+    """A function of (vehicle params) -> plant ready for that vehicle, one per thread."""
+    import armftc
+    from armftc.plants.mujoco import MujocoPlant
+
+    if plant == "simplified":
+        if model is not None:
+            raise ValueError("model: the simplified plant has no MJCF model")
+        return lambda p: armftc.make_plant("simplified", p, dt=dt)
+    dof = 4 if plant == "mujoco-4dof" else 6
+    vehicle = armftc.Vehicle.load(model, params=params, dof=dof)
+    local = threading.local()
+
+    def get(p):
+        mine = getattr(local, "plant", None)
+        if mine is None:
+            mine = local.plant = MujocoPlant(dt=dt, dof=dof, vehicle=vehicle)
+        if p is not mine.params:
+            mine.set_params(p)
+        return mine
+    return get
+
+
+def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
+                   params: AUVParams | None = None, dt: float = 1e-3,
+                   control_dt: float | None = None, model=None, threads: int | None = None,
+                   decimation: int = 1, reach_threshold: float = 0.05,
+                   capsize_deg: float = 60.0, progress=None) -> BatchResult:
+    """Run every vehicle of ``runs`` for ``duration`` seconds (module docstring).
+
+    Args:
+      plant: one of :data:`PLANTS`.
+      runs: the vehicles (:class:`BatchRun`).
+      duration, control_dt, decimation, reach_threshold, capsize_deg: as
+        :func:`armftc.simulate`, the same for all.
+      params: the vehicle of runs without their own (default the paper's).
+      dt: plant step.
+      model: MJCF file of the MuJoCo plants (default the package's).
+      threads: worker threads (None: every core this process may use).
+      progress: optional callable ``progress(done, total)``, called as vehicles finish
+        (from the worker threads).
+
+    Raises ValueError for bad arguments (before anything runs); a vehicle's own failure
+    is reported in ``errors`` instead.
+    """
+    import armftc
+
+    if plant not in PLANTS:
+        raise ValueError(f"unknown plant {plant!r}; expected one of {', '.join(PLANTS)}")
+    runs = list(runs)
+    if not runs:
+        raise ValueError("runs: expected at least one BatchRun")
+    for i, r in enumerate(runs):
+        if not isinstance(r, BatchRun):
+            raise ValueError(f"runs[{i}]: expected a BatchRun, got {type(r).__name__}")
+    threads = min(_check_threads(threads), len(runs))
+    base = AUVParams() if params is None else params
+    if not isinstance(base, AUVParams):
+        raise ValueError(f"params: expected AUVParams, got {type(base).__name__}")
+    for i, r in enumerate(runs):
+        if r.params is not None and not isinstance(r.params, AUVParams):
+            raise ValueError(f"runs[{i}].params: expected AUVParams, got "
+                             f"{type(r.params).__name__}")
+    get_plant = _plant_factory(plant, base, dt, model)
+    # arguments that simulate would reject are rejected once, before any thread starts
+    probe = get_plant(base)
+    armftc.runner.control_steps(probe.dt if control_dt is None else control_dt, probe.dt)
+    if not isinstance(duration, (int, float)) or not math.isfinite(duration) or duration <= 0:
+        raise ValueError(f"duration: expected a finite number of seconds > 0, got {duration!r}")
+
+    results: list = [None] * len(runs)
+    errors: list = [None] * len(runs)
+    steps = [0] * len(runs)
+    done = [0]
+    lock = threading.Lock()
+    queue = iter(range(len(runs)))
+
+    def worker() -> None:
+        while True:
+            with lock:
+                i = next(queue, None)
+            if i is None:
+                return
+            r = runs[i]
+            keep = KeepResult()
+            try:
+                p = get_plant(base if r.params is None else r.params)
+                armftc.simulate(p, r.controller, r.reference, duration,
+                                disturbance=r.disturbance, control_dt=control_dt,
+                                eta0=r.eta0, nu0=r.nu0, observers=[keep],
+                                reach_threshold=reach_threshold, decimation=decimation,
+                                capsize_deg=capsize_deg)
+            except Exception as exc:  # noqa: BLE001 - a vehicle's failure is its own
+                errors[i] = exc
+            results[i] = keep.result
+            steps[i] = 0 if keep.result is None else int(keep.result.online.get("steps", 0))
+            with lock:
+                done[0] += 1
+                n = done[0]
+            if progress is not None:
+                progress(n, len(runs))
+
+    wall0 = time.perf_counter()
+    if threads == 1:
+        worker()
+    else:
+        with ThreadPoolExecutor(threads, thread_name_prefix="armftc-batch") as pool:
+            for f in [pool.submit(worker) for _ in range(threads)]:
+                f.result()
+    wall = time.perf_counter() - wall0
+    return BatchResult(results, errors, wall, threads, int(sum(steps)))
