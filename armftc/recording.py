@@ -14,7 +14,8 @@ Entity paths (the constants below; values per row unless marked static):
   world/vehicle/hull/*       static: shapes built from the vehicle's MJCF geoms
                              (:func:`armftc.shapes.hull_shapes`)
   world/path/desired         static line strip of the reference path
-  world/path/actual          line strip of the path flown so far (every ``trail_period`` s)
+  world/path/actual          the path flown: a segment every ``trail_period`` s, shown up to
+                             the time cursor (the blueprint's visible time range)
   error/{x,y,z,psi}          eta_d - eta, m and rad
   s_norm                     ||s|| of the controller (when its telemetry has ``s``)
   thrust/{X,Y,Z,N}           [commanded, applied] body-frame force/moment, N and N m
@@ -95,7 +96,12 @@ def make_blueprint(*, telemetry=(), has_video: bool = False) -> rrb.Blueprint:
     overrides here (commanded blue, applied orange, limits grey; x, y, z, psi red, green,
     blue, violet); the series names are logged with the data."""
     keys = list(telemetry)
-    left: list = [rrb.Spatial3DView(origin=WORLD, name="scene")]
+    # the flown path is logged as segments; show every segment up to the cursor
+    flown = rrb.VisibleTimeRanges(rrb.VisibleTimeRange(
+        TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
+        end=rrb.TimeRangeBoundary.cursor_relative()))
+    left: list = [rrb.Spatial3DView(origin=WORLD, name="scene",
+                                    overrides={ACTUAL_PATH: flown})]
     if has_video:
         left.append(rrb.Spatial2DView(origin=CAMERA, name="chase camera"))
     left.append(rrb.TextDocumentView(origin=METRICS, name="metrics"))
@@ -379,9 +385,12 @@ class RerunLogger:
         self._send(DISTURBANCE, t, rr.Scalars.columns(scalars=result.tau_disturbance[idx]))
 
     def _send_trail(self, result, n: int, *, final: bool = False) -> None:
-        """The flown path as a line strip, one row every ``trail_period`` simulated seconds
-        (and, with ``final``, one at the last row), each holding the path up to then, thinned
-        to at most 20 points per simulated second."""
+        """The flown path as line-strip segments, one every ``trail_period`` simulated
+        seconds (and, with ``final``, one to the last row), each from the previous segment's
+        end to the row of its time, thinned to at most 20 points per simulated second. Each
+        point is logged once, so the recording grows linearly with the duration; the
+        blueprint's visible time range on this entity draws every segment up to the time
+        cursor, which is the path flown so far."""
         cdt = result.row_dt
         stride = max(1, int(round(0.05 / cdt)))
         last = n - 1
@@ -393,11 +402,13 @@ class RerunLogger:
             rows.append(last)
         if not rows:
             return
-        self._trail_last = rows[-1]
         strips = []
         for k in rows:
-            pts = result.position[:k + 1:stride]
-            strips.append(pts if k % stride == 0 else np.vstack([pts, result.position[k]]))
+            k0 = max(self._trail_last, 0)
+            first = -(-(k0 + 1) // stride) * stride          # next multiple of the stride
+            idx = np.unique(np.r_[k0, np.arange(first, k + 1, stride), k])
+            strips.append(result.position[idx])
+            self._trail_last = k
         self._send(ACTUAL_PATH, result.t[rows], rr.LineStrips3D.columns(
             strips=strips, colors=[_ACTUAL_COLOR] * len(strips), radii=[0.01] * len(strips)))
 

@@ -122,8 +122,10 @@ class SimulationResult:
                   control_dt: float, duration: float, decimation: int) -> "SimulationResult":
         """A result whose fields are column views of one (n_rows, width) array, as the
         compiled loop fills it (:func:`armftc.engine.loop.columns`)."""
-        f = {name: rows[:, sl] for name, sl in cols.items()}
-        tel = {k: f.pop(k) for k in ("s", "phi_hat", "integral") if k in f}
+        from armftc.engine.loop import TEL
+        f = {name: rows[:, sl] for name, sl in cols.items() if not name.startswith(TEL)}
+        tel = {name[len(TEL):]: rows[:, sl] for name, sl in cols.items()
+               if name.startswith(TEL)}
         f["t"] = f["t"][:, 0]
         return cls(plant=plant.name,
                    controller=getattr(controller, "name", type(controller).__name__),

@@ -27,11 +27,9 @@ import math
 
 import numpy as np
 
-from armftc.controllers.base import Controller, State
+from armftc.controllers.compiled import CompiledController, state_view
 from armftc.engine import kernels
-from armftc.engine.loop import CTRL_ARMFTC
 from armftc.params import AUVParams
-from armftc.references import ReferenceSample
 from armftc.regressor import N_PARAMS, known_phi, regressor
 
 __all__ = ["ARMFTCGains", "ARMFTC", "KnownParameterFTC"]
@@ -102,7 +100,7 @@ class ARMFTCGains:
                              f"({self.phi_max})")
 
 
-class ARMFTC(Controller):
+class ARMFTC(CompiledController):
     """ARM-FTC with adaptive phi_hat (``adaptive=True``) or phi_hat frozen (``phi_fixed``).
 
     Attributes readable for logging: ``s`` (4,), ``phi_hat`` (32,), ``integral`` (4,) =
@@ -113,8 +111,6 @@ class ARMFTC(Controller):
 
     def __init__(self, params: AUVParams | None = None, gains: ARMFTCGains | None = None, *,
                  adaptive: bool = True, phi_fixed=None):
-        self._cs = np.zeros(kernels.ARMFTC_STATE)   # before the base class writes self.s
-        super().__init__()
         self.params = AUVParams() if params is None else params
         self.gains = ARMFTCGains() if gains is None else gains
         if not isinstance(self.gains, ARMFTCGains):
@@ -126,65 +122,34 @@ class ARMFTC(Controller):
                 raise ValueError(f"phi_fixed: expected shape ({N_PARAMS},), found {phi_fixed.shape}")
         self._phi_fixed = phi_fixed
         g = self.gains
-        self._tau_max = self.params.tau_max_array
-        self._g = np.array([g.alpha, g.beta, *g.K1, *g.K2, *g.Fn, *g.g1, g.g1_exp, *g.g2,
-                            g.g2_exp, g.mu, g.psi_gain, *g.sigma, g.phi_max, g.phi_min, g.eps,
-                            g.delta, g.e_min, g.s_min, float(g.freeze_when_saturated),
-                            float(self.adaptive), 0.0, 0.0], dtype=float)
-        assert self._g.shape == (kernels.ARMFTC_GAINS,)
-        self._Z = np.zeros((4, N_PARAMS))
-        self._work = np.zeros(16)
-        self.reset()
+        law_params = np.array([g.alpha, g.beta, *g.K1, *g.K2, *g.Fn, *g.g1, g.g1_exp, *g.g2,
+                               g.g2_exp, g.mu, g.psi_gain, *g.sigma, g.phi_max, g.phi_min,
+                               g.eps, g.delta, g.e_min, g.s_min,
+                               float(g.freeze_when_saturated), float(self.adaptive), 0.0, 0.0],
+                              dtype=float)
+        assert law_params.shape == (kernels.ARMFTC_GAINS,)
+        super().__init__(self.params, law_params=law_params, state_size=kernels.ARMFTC_STATE)
 
-    # the law's state lives in one array that the compiled kernel advances (layout in
-    # armftc.engine.kernels); these are views of it
-    def _view(lo, hi, doc):  # noqa: N805 - a property factory, not a method
-        def get(self):
-            return self._cs[lo:hi]
+    law = staticmethod(kernels.armftc_law)
+    telemetry_layout = {"s": (72, 76), "phi_hat": (4, 36), "integral": (0, 4)}
 
-        def set_(self, value):
-            self._cs[lo:hi] = value
-        return property(get, set_, doc=doc)
+    # views of the law's state (layout in armftc.engine.kernels)
+    integral = state_view(0, 4, "(4,) int e dt")
+    phi_hat = state_view(4, 36, "(32,) the estimate phi_hat")
+    phi_hat_dot = state_view(36, 68, "(32,) its rate, applied over the next control period")
+    tau_world = state_view(76, 80, "(4,) tau* of the last call, world frame")
 
-    integral = _view(0, 4, "(4,) int e dt")
-    phi_hat = _view(4, 36, "(32,) the estimate phi_hat")
-    phi_hat_dot = _view(36, 68, "(32,) its rate, applied over the next control period")
-    s = _view(72, 76, "(4,) the sliding variable of the last call")
-    tau_world = _view(76, 80, "(4,) tau* of the last call, world frame")
-    del _view
-
-    def reset(self) -> None:
-        self._t_prev = None
-        self._cs[:] = 0.0
+    def initial_state(self, state: np.ndarray) -> None:
         if self.adaptive:
-            self.phi_hat = np.full(N_PARAMS, self.gains.phi0)
+            state[4:36] = self.gains.phi0
         else:
-            self.phi_hat = (known_phi(self.params) if self._phi_fixed is None
-                            else self._phi_fixed.copy())
-
-    def telemetry(self) -> dict[str, np.ndarray]:
-        """``s`` (4,), ``phi_hat`` (32,) and ``integral`` (4,) = int e dt, after the last call."""
-        return {"s": self.s.copy(), "phi_hat": self.phi_hat.copy(),
-                "integral": self.integral.copy()}
-
-    def kernel(self):
-        """(kind, gains, state, Z, work) of the compiled law (armftc.engine.loop)."""
-        return CTRL_ARMFTC, self._g, self._cs, self._Z, self._work
+            state[4:36] = (known_phi(self.params) if self._phi_fixed is None
+                           else self._phi_fixed)
 
     @property
     def Z(self) -> np.ndarray:
-        return self._Z.copy()
-
-    def __call__(self, t: float, state: State, reference: ReferenceSample) -> np.ndarray:
-        eta, eta_dot, q = (np.ascontiguousarray(v, dtype=float) for v in state)
-        tau = np.empty(4)
-        f = lambda x: np.ascontiguousarray(x, dtype=float)  # noqa: E731
-        if kernels.armftc_law(float(t), eta, eta_dot, q, f(reference.eta),
-                              f(reference.eta_dot), f(reference.eta_ddot), self._tau_max,
-                              self._g, self._cs, self._Z, self._work, tau):
-            raise ValueError(f"{type(self).__name__}: time went backwards "
-                             f"({self._cs[81]} -> {t}); call reset() between runs")
-        return tau
+        """(4, 32) the regression matrix of the last call."""
+        return self._cs[kernels.ARMFTC_Z:kernels.ARMFTC_Z + 128].reshape(4, N_PARAMS).copy()
 
     # -------------------------------------------------------------- analysis
     def lemma1_bound(self, s0_norm: float, *, t0: float = 0.0) -> float:

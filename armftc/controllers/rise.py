@@ -18,15 +18,11 @@ import math
 
 import numpy as np
 
-from armftc.controllers.base import Controller, State
+from armftc.controllers.compiled import CompiledController, state_view
 from armftc.engine import kernels
-from armftc.engine.loop import CTRL_RISE
 from armftc.params import AUVParams
-from armftc.references import ReferenceSample
 
 __all__ = ["RISEGains", "RISE"]
-
-_NO_Z = np.zeros((4, 32))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -55,55 +51,23 @@ class RISEGains:
                 raise ValueError(f"RISEGains.{f.name}: expected a finite number > 0, got {v!r}")
 
 
-class RISE(Controller):
+class RISE(CompiledController):
     name = "rise"
 
     def __init__(self, params: AUVParams | None = None, gains: RISEGains | None = None, *,
                  feedforward: bool = False):
-        self._cs = np.zeros(kernels.RISE_STATE)   # before the base class writes self.s
-        super().__init__()
         self.params = AUVParams() if params is None else params
         self.gains = RISEGains() if gains is None else gains
         if not isinstance(self.gains, RISEGains):
             raise ValueError(f"gains: expected RISEGains, got {type(self.gains).__name__}")
         self.feedforward = bool(feedforward)
         g = self.gains
-        self._g = np.array([g.a1, g.a2, g.ks, g.b, float(self.feedforward), *self.params.m4],
-                           dtype=float)
-        self._work = np.zeros(12)
-        self.reset()
+        super().__init__(self.params, law_params=[g.a1, g.a2, g.ks, g.b,
+                                                  float(self.feedforward), *self.params.m4],
+                         state_size=kernels.RISE_STATE)
 
-    def _view(lo, hi, doc):  # noqa: N805 - a property factory, not a method
-        def get(self):
-            return self._cs[lo:hi]
+    law = staticmethod(kernels.rise_law)
+    telemetry_layout = {"s": (12, 16), "integral": (0, 4)}
 
-        def set_(self, value):
-            self._cs[lo:hi] = value
-        return property(get, set_, doc=doc)
-
-    integral = _view(0, 4, "(4,) the integral part of mu")
-    s = _view(12, 16, "(4,) e2 of the last call")
-    tau_world = _view(16, 20, "(4,) tau* of the last call, world frame")
-    del _view
-
-    def reset(self) -> None:
-        self._t_prev = None
-        self._cs[:] = 0.0
-
-    def telemetry(self) -> dict[str, np.ndarray]:
-        """``s`` = e2 (4,) and ``integral`` (4,), the integral part of mu, after the last call."""
-        return {"s": self.s.copy(), "integral": self.integral.copy()}
-
-    def kernel(self):
-        """(kind, gains, state, Z, work) of the compiled law (armftc.engine.loop)."""
-        return CTRL_RISE, self._g, self._cs, _NO_Z, self._work
-
-    def __call__(self, t: float, state: State, reference: ReferenceSample) -> np.ndarray:
-        f = lambda x: np.ascontiguousarray(x, dtype=float)  # noqa: E731
-        tau = np.empty(4)
-        if kernels.rise_law(float(t), f(state[0]), f(state[1]), f(reference.eta),
-                            f(reference.eta_dot), f(reference.eta_ddot), self._g, self._cs,
-                            self._work, tau):
-            raise ValueError(f"{type(self).__name__}: time went backwards "
-                             f"({self._cs[22]} -> {t}); call reset() between runs")
-        return tau
+    integral = state_view(0, 4, "(4,) the integral part of mu")
+    tau_world = state_view(16, 20, "(4,) tau* of the last call, world frame")

@@ -418,9 +418,10 @@ def mj_readout(body, dof6, xpos, xmat, xquat, wsv, nv, eta, eta_dot, nu4, rpy):
 # gains g: alpha beta K1(4) K2(4) Fn(4) g1(2) g1_exp g2(2) g2_exp mu psi_gain sigma(4)
 #          phi_max phi_min eps delta e_min s_min freeze adaptive   -> 36 values
 # state cs: integral(4) phi_hat(32) phi_hat_dot(32) e_prev(4) s(4) tau_world(4) has_prev
-#           t_prev has_t                                             -> 83 values
+#           t_prev has_t (83), then scratch: Z (4 x 32 = 128), work (16)  -> 227 values
 ARMFTC_GAINS = 36
-ARMFTC_STATE = 83
+ARMFTC_STATE = 227
+ARMFTC_Z = 83
 
 
 @_jit
@@ -473,10 +474,11 @@ def _sign(x):
 
 
 @_jit
-def armftc_law(t, eta, eta_dot, q, ref_eta, ref_eta_dot, ref_eta_ddot, tau_max, g, cs, Z,
-               work, tau):
+def armftc_law(t, eta, eta_dot, q, ref_eta, ref_eta_dot, ref_eta_ddot, tau_max, g, cs, tau):
     """ARM-FTC (Wu 2022 eqs. 9-19, controllers.armftc): tau (4,) body frame; state cs.
-    Returns 0, or 1 if time went backwards."""
+    Returns 0, or 1 if time went backwards. (A compiled law: controllers.compiled.)"""
+    Z = cs[83:211].reshape((4, 32))
+    work = cs[211:227]
     alpha, beta = g[0], g[1]
     K1, K2, Fn = g[2:6], g[6:10], g[10:14]
     g1a, g1b, g1e, g2a, g2b, g2e = g[14], g[15], g[16], g[17], g[18], g[19]
@@ -554,15 +556,16 @@ def armftc_law(t, eta, eta_dot, q, ref_eta, ref_eta_dot, ref_eta_ddot, tau_max, 
 # ----------------------------------------------------------------------------- RISE
 # gains: a1 a2 ks b feedforward m4(4)                               -> 9 values
 # state: integral(4) e2_0(4) integrand_prev(4) s(4) tau_world(4) has_e2_0 has_prev t_prev
-#        has_t                                                       -> 24 values
+#        has_t (24), then scratch: work (12)                         -> 36 values
 RISE_GAINS = 9
-RISE_STATE = 24
+RISE_STATE = 36
 
 
 @_jit
-def rise_law(t, eta, eta_dot, ref_eta, ref_eta_dot, ref_eta_ddot, g, cs, work, tau):
+def rise_law(t, eta, eta_dot, nu, ref_eta, ref_eta_dot, ref_eta_ddot, tau_max, g, cs, tau):
     """RISE (controllers.rise): tau (4,) body frame; state cs. Returns 0, or 1 if time went
-    backwards."""
+    backwards. (A compiled law: controllers.compiled.)"""
+    work = cs[24:36]
     a1, a2, ks, b = g[0], g[1], g[2], g[3]
     integral, e2_0, prev = cs[0:4], cs[4:8], cs[8:12]
     s, tau_world = cs[12:16], cs[16:20]

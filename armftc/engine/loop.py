@@ -8,9 +8,10 @@ disturbance evaluated at the start of each plant step, or at every RK4 stage on 
 model), keep the applied force and the disturbance, and update the online statistics (at
 the full rate, whatever the decimation).
 
-Row columns (``COLUMNS``): t, eta(4), eta_dot(4), eta_d(4), eta_d_dot(4), e(4), tau_cmd(4),
+Row columns (:func:`columns`): t, eta(4), eta_dot(4), eta_d(4), eta_d_dot(4), e(4), tau_cmd(4),
 tau_applied(4), tau_disturbance(4), position(3), quat(4), rpy(3), nu(nnu), then the
-controller's telemetry (ARM-FTC: s(4), phi_hat(32), integral(4); RISE: s(4), integral(4)).
+controller's telemetry, the slices of its state its ``telemetry_layout`` names (ARM-FTC:
+s(4), phi_hat(32), integral(4); RISE: s(4), integral(4)).
 
 Online statistics ``acc`` (``ACC_*``): per-axis sums of e^2 over the run and over its
 second half, max |e|, saturated steps, sum of tau_applied^2, max |roll| and |pitch|, the last
@@ -31,9 +32,10 @@ import numpy as np
 from armftc.engine import kernels as K
 from armftc.engine.kernels import _jit
 
-# plant, controller, reference and disturbance kinds
+import numba as nb
+
+# plant, reference and disturbance kinds
 PLANT_SIMPLIFIED, PLANT_MUJOCO = 0, 1
-CTRL_ARMFTC, CTRL_RISE = 0, 1
 REF_HELIX, REF_CONSTANT = 0, 1
 DIST_NONE, DIST_PAPER = 0, 1
 
@@ -45,21 +47,25 @@ _FIXED = (("t", 1), ("eta", 4), ("eta_dot", 4), ("eta_d", 4), ("eta_d_dot", 4), 
           ("tau_cmd", 4), ("tau_applied", 4), ("tau_disturbance", 4), ("position", 3),
           ("quat", 4), ("rpy", 3))
 C_NU = 43
-TELEMETRY = {CTRL_ARMFTC: (("s", 4), ("phi_hat", 32), ("integral", 4)),
-             CTRL_RISE: (("s", 4), ("integral", 4))}
+#: prefix of the telemetry columns' names
+TEL = "telemetry/"
 
 
-def columns(nnu: int, ctrl_kind: int) -> dict[str, slice]:
-    """Column slices of a row for a plant with ``nnu`` body velocities and a controller."""
+def columns(nnu: int, telemetry: dict) -> dict[str, slice]:
+    """Column slices of a row for a plant with ``nnu`` body velocities and a controller
+    whose telemetry layout is ``telemetry`` (name -> (start, stop) of its state)."""
     out, c = {}, 0
-    for name, width in _FIXED + (("nu", nnu),) + TELEMETRY[ctrl_kind]:
+    for name, width in _FIXED + (("nu", nnu),) + tuple((TEL + k, b - a) for k, (a, b)
+                                                       in telemetry.items()):
         out[name] = slice(c, c + width)
         c += width
     return out
 
 
-def row_width(nnu: int, ctrl_kind: int) -> int:
-    return columns(nnu, ctrl_kind)["integral"].stop
+def telemetry_index(telemetry: dict) -> np.ndarray:
+    """The state indices the loop copies into a row's telemetry columns, in order."""
+    idx = [i for a, b in telemetry.values() for i in range(a, b)]
+    return np.array(idx, dtype=np.int64)
 
 
 ACC_SUM_E2, ACC_TAIL_E2, ACC_MAX_E, ACC_SAT, ACC_EFFORT = 0, 4, 8, 12, 16
@@ -121,23 +127,28 @@ def accumulate_effort(acc, tau_applied):
         acc[ACC_EFFORT + i] += tau_applied[i] * tau_applied[i]
 
 
-@_jit
+@nb.njit(nogil=True, error_model="numpy")
 def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
                 plant_kind, sstate, mp, sws,
                 ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat,
                 xquat, warning, hp, ws,
-                tau_max, ctrl_kind, g, cs, Z, cwork,
+                tau_max, law, lp, cs, tel_idx, s_lo,
                 ref_kind, ref_p, dist_kind, dist_p,
                 reach_threshold, capsize_rad, rows, acc, buf):
     """Run control steps k0 .. k1 - 1 of one vehicle (module docstring).
 
     ``steps`` (1,) int64: the plant's step count (its time is steps dt), advanced here.
+    ``law``, ``lp``, ``cs``: the compiled control law, its constants and its state
+    (armftc.controllers.compiled); ``tel_idx``: the state indices recorded in each row;
+    ``s_lo``: where the sliding variable s (4,) starts in the state (-1: none).
     ``buf`` (64,): scratch. Returns (status, k): k is the first control step not finished
     (k1 when the span ran), status as in STATUS."""
     eta, eta_dot, nu4, rpy = buf[0:4], buf[4:8], buf[8:12], buf[12:16]
     r_eta, r_dot, r_ddot = buf[16:20], buf[20:24], buf[24:28]
     tau, tau_a, tau_u = buf[28:32], buf[32:36], buf[36:40]
     s_eta, s_eta_dot, s_nu4, s_rpy = buf[40:44], buf[44:48], buf[48:52], buf[52:56]
+    no_s = buf[56:60]
+    no_s[:] = np.nan
     nnu = 6 if (plant_kind == PLANT_MUJOCO and nv == 6) else 4
     tail0 = n_rows // 2
     tel_s = C_NU + nnu
@@ -153,12 +164,9 @@ def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
             rpy[1] = 0.0
             rpy[2] = eta[3]
         K.reference(ref_kind, t, ref_p, r_eta, r_dot, r_ddot)
-        if ctrl_kind == CTRL_ARMFTC:
-            bad = K.armftc_law(t, eta, eta_dot, nu4, r_eta, r_dot, r_ddot, tau_max, g, cs, Z,
-                               cwork, tau)
-        else:
-            bad = K.rise_law(t, eta, eta_dot, r_eta, r_dot, r_ddot, g, cs, cwork, tau)
+        bad = law(t, eta, eta_dot, nu4, r_eta, r_dot, r_ddot, tau_max, lp, cs, tau)
         if bad:
+            buf[60] = bad
             return 5, k
         keep = k % decimation == 0
         j = k // decimation
@@ -197,16 +205,8 @@ def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
                     row[C_NU + i] = sstate[4 + i]
             for i in range(3):
                 row[40 + i] = rpy[i]
-            if ctrl_kind == CTRL_ARMFTC:
-                for i in range(4):
-                    row[tel_s + i] = cs[72 + i]
-                    row[tel_s + 36 + i] = cs[i]
-                for i in range(32):
-                    row[tel_s + 4 + i] = cs[4 + i]
-            else:
-                for i in range(4):
-                    row[tel_s + i] = cs[12 + i]
-                    row[tel_s + 4 + i] = cs[i]
+            for i in range(tel_idx.shape[0]):
+                row[tel_s + i] = cs[tel_idx[i]]
         # the plant over one control period
         if not _finite(tau):
             return 4, k
@@ -233,7 +233,7 @@ def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
                 if not _finite(sstate):
                     return 3, k
         # row k is complete: its statistics count
-        sv = cs[72:76] if ctrl_kind == CTRL_ARMFTC else cs[12:16]
+        sv = cs[s_lo:s_lo + 4] if s_lo >= 0 else no_s
         accumulate(acc, k, tail0, r_eta, eta, tau, tau_max, sv, rpy, reach_threshold,
                    capsize_rad)
         accumulate_effort(acc, tau_a)
@@ -243,6 +243,39 @@ def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
                 row[25 + i] = tau_a[i]
                 row[29 + i] = tau_u[i]
     return 0, k1
+
+
+# closed_loop with armftc's own laws fixed: module-level kernels that numba caches on disk
+# (a law passed as an argument, as for a user's compiled controller, compiles the loop
+# again in every process)
+@_jit
+def closed_loop_armftc(
+        k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps, plant_kind, sstate,
+        mp, sws, ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat,
+        xquat, warning, hp, ws, tau_max, lp, cs, tel_idx, s_lo, ref_kind, ref_p, dist_kind,
+        dist_p, reach_threshold, capsize_rad, rows, acc, buf):
+    return closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps, plant_kind,
+                       sstate, mp, sws, ma, da, body, nv, qvel, qfrc_applied, qfrc_passive,
+                       qfrc_bias, xpos, xmat, xquat, warning, hp, ws, tau_max, K.armftc_law, lp, cs,
+                       tel_idx, s_lo, ref_kind, ref_p, dist_kind, dist_p, reach_threshold,
+                       capsize_rad, rows, acc, buf)
+
+
+@_jit
+def closed_loop_rise(
+        k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps, plant_kind, sstate,
+        mp, sws, ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat,
+        xquat, warning, hp, ws, tau_max, lp, cs, tel_idx, s_lo, ref_kind, ref_p, dist_kind,
+        dist_p, reach_threshold, capsize_rad, rows, acc, buf):
+    return closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps, plant_kind,
+                       sstate, mp, sws, ma, da, body, nv, qvel, qfrc_applied, qfrc_passive,
+                       qfrc_bias, xpos, xmat, xquat, warning, hp, ws, tau_max, K.rise_law, lp, cs,
+                       tel_idx, s_lo, ref_kind, ref_p, dist_kind, dist_p, reach_threshold,
+                       capsize_rad, rows, acc, buf)
+
+
+#: the cached loop of each built-in law
+BUILTIN_LOOPS = {K.armftc_law: closed_loop_armftc, K.rise_law: closed_loop_rise}
 
 
 # ----------------------------------------------------------------------------- Python side
@@ -271,12 +304,13 @@ def plant_args(plant) -> tuple | None:
     return None
 
 
-def controller_args(controller) -> tuple | None:
-    """(kind, gains, state, Z, work) of a built-in controller, or None."""
-    from armftc.controllers.armftc import ARMFTC, KnownParameterFTC
-    from armftc.controllers.rise import RISE
+def controller_args(controller):
+    """The :class:`~armftc.controllers.compiled.ControllerKernel` of a compiled controller
+    (one whose ``__call__`` is CompiledController's), or None."""
+    from armftc.controllers.compiled import CompiledController
 
-    if type(controller) in (ARMFTC, KnownParameterFTC, RISE):
+    if isinstance(controller, CompiledController) and \
+            type(controller).__call__ is CompiledController.__call__:
         return controller.kernel()
     return None
 
@@ -289,8 +323,10 @@ class Fused:
         self.plant = plant
         self.pargs, self.cargs, self.rargs, self.dargs = pargs, cargs, rargs, dargs
         self.nnu = len(plant.nu)
-        self.columns = columns(self.nnu, cargs[0])
-        self.width = row_width(self.nnu, cargs[0])
+        self.columns = columns(self.nnu, cargs.telemetry)
+        self.width = max(sl.stop for sl in self.columns.values())
+        self.tel_idx = telemetry_index(cargs.telemetry)
+        self.s_lo = cargs.telemetry["s"][0] if "s" in cargs.telemetry else -1
         self.buf = np.zeros(64)
         self.steps = np.zeros(1, dtype=np.int64)
 
@@ -311,10 +347,13 @@ class Fused:
         follow."""
         plant = self.plant
         self.steps[0] = plant._n_steps
-        ckind, g, cs, Z, work = self.cargs
-        status, k = closed_loop(
+        c = self.cargs
+        loop = BUILTIN_LOOPS.get(c.law)
+        law = () if loop is not None else (c.law,)
+        loop = closed_loop if loop is None else loop
+        status, k = loop(
             k0, k1, n_rows, decimation, t0, control_dt, substeps, plant.dt, self.steps,
-            *self.pargs[:4], *self.pargs[4:], plant._tau_max, ckind, g, cs, Z, work,
+            *self.pargs, plant._tau_max, *law, c.params, c.state, self.tel_idx, self.s_lo,
             self.rargs[0], self.rargs[1], self.dargs[0], self.dargs[1],
             reach_threshold, capsize_rad, rows, acc, self.buf)
         b = self.buf
@@ -338,8 +377,8 @@ class Fused:
             return SimulationDivergedError(plant.t, plant.state_vector(),
                                            f"non-finite command tau = {self.buf[28:32]}")
         if status == 5:
-            return ValueError(f"{controller_name}: time went backwards; call reset() "
-                              "between runs")
+            from armftc.controllers.compiled import law_error
+            return ValueError(law_error(controller_name, int(self.buf[60]), plant.t))
         if status == 3:
             return SimulationDivergedError(plant.t, plant.state_vector())
         try:
