@@ -158,10 +158,10 @@ def _capsize(result, n: int, limit_deg: float) -> tuple[float, str] | None:
 def _failure_time(result, n: int) -> float:
     """Simulated time of a failure at control step n: where the plant stood when it raised
     (the runner's note says the same, ``plant.t``)."""
+    online = getattr(result, "online", None) or {}
+    if online.get("steps") is not None:   # control steps done, whatever rows were kept
+        return float(online["t0"]) + online["steps"] * float(result.control_dt)
     t0 = float(result.t[0]) if n and math.isfinite(result.t[0]) else 0.0
-    steps = (getattr(result, "online", None) or {}).get("steps")
-    if steps is not None:         # control steps done, whatever rows were kept
-        return t0 + steps * float(result.control_dt)
     return t0 + n * float(result.control_dt)
 
 
@@ -227,7 +227,8 @@ def classify(result, error: BaseException | None = None,
 
     tail = _tail_rms(result, n)
     pos, psi = float(np.linalg.norm(tail[:3])), float(abs(tail[3]))
-    partial = "" if n == len(result.t) else f" (partial run: {n} of {len(result.t)} rows)"
+    planned = (getattr(result, "online", None) or {}).get("planned_rows", len(result.t))
+    partial = "" if n == planned else f" (partial run: {n} of {planned} rows)"
     if not (math.isfinite(pos) and math.isfinite(psi)):
         return Outcome("degraded", None, f"no finite tail error over {n} rows{partial}")
     text = f"tail RMS error {pos:.3g} m"

@@ -312,6 +312,7 @@ class RerunLogger:
         self._t0 = t0
         self._trail_next = t0
         self._trail_last = -1
+        self._desired, self._desired_last, self._desired_next = [], None, 0
         self._log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         self._log(VEHICLE, rr.TransformAxes3D(0.5), static=True)
         for name, arch in self._hull:
@@ -356,10 +357,17 @@ class RerunLogger:
         self._pending = 0
         if result.n:
             self._send_trail(result, result.n, final=final)
-        n, d = result.n, self.decimation
+        n, d, off = result.n, self.decimation, result.offset
         if n <= self._sent:
             return
-        idx = slice(self._sent, n, d)
+        if self.reference is None:     # the desired path, 50 points per simulated second
+            stride = max(1, int(round(0.02 / result.row_dt)))
+            first = -(-self._desired_next // stride) * stride
+            self._desired.append(result.eta_d[first - off:n - off:stride, :3].copy())
+            self._desired_next = n
+            self._desired_last = (None if (n - 1) % stride == 0
+                                  else result.eta_d[n - 1 - off, :3].copy())
+        idx = slice(self._sent - off, n - off, d)
         self._sent = ((n + d - 1) // d) * d
         t = result.t[idx]
         if len(t) == 0:
@@ -391,11 +399,11 @@ class RerunLogger:
         point is logged once, so the recording grows linearly with the duration; the
         blueprint's visible time range on this entity draws every segment up to the time
         cursor, which is the path flown so far."""
-        cdt = result.row_dt
+        cdt, off = result.row_dt, result.offset
         stride = max(1, int(round(0.05 / cdt)))
         last = n - 1
         rows = []
-        while self._trail_next <= result.t[last] + 1e-9:
+        while self._trail_next <= result.t[last - off] + 1e-9:
             rows.append(min(last, int(round((self._trail_next - self._t0) / cdt))))
             self._trail_next += self.trail_period
         if final and (not rows or rows[-1] != last) and self._trail_last != last:
@@ -407,9 +415,9 @@ class RerunLogger:
             k0 = max(self._trail_last, 0)
             first = -(-(k0 + 1) // stride) * stride          # next multiple of the stride
             idx = np.unique(np.r_[k0, np.arange(first, k + 1, stride), k])
-            strips.append(result.position[idx])
+            strips.append(result.position[idx - off])
             self._trail_last = k
-        self._send(ACTUAL_PATH, result.t[rows], rr.LineStrips3D.columns(
+        self._send(ACTUAL_PATH, result.t[np.array(rows) - off], rr.LineStrips3D.columns(
             strips=strips, colors=[_ACTUAL_COLOR] * len(strips), radii=[0.01] * len(strips)))
 
     def on_end(self, result, error: BaseException | None) -> None:
@@ -417,10 +425,8 @@ class RerunLogger:
             self.send_pending(result, final=True)
             n = result.n
             if n and self.reference is None:  # thinned to 50 points per simulated second
-                stride = max(1, int(round(0.02 / result.row_dt)))
-                pts = result.eta_d[:n:stride, :3]
-                if (n - 1) % stride:
-                    pts = np.vstack([pts, result.eta_d[n - 1, :3]])
+                last = [] if self._desired_last is None else [self._desired_last[None]]
+                pts = np.vstack(self._desired + last)
                 self._log_desired(pts)
             msg = result.error or (None if error is None else f"{type(error).__name__}: {error}")
             self.outcome = classify(result, error, self.thresholds)
@@ -429,7 +435,7 @@ class RerunLogger:
                                                media_type=rr.MediaType.MARKDOWN), static=True)
             if msg:
                 self._log(ERROR_MESSAGE, rr.TextDocument(
-                    f"# Run failed\n\nat t = {result.t[n - 1] if n else 0.0:.4f} s "
+                    f"# Run failed\n\nat t = {result.t[n - 1 - result.offset] if n else 0.0:.4f} s "
                     f"(last logged row {n - 1})\n\n```\n{msg}\n```",
                     media_type=rr.MediaType.MARKDOWN), static=True)
         finally:

@@ -418,9 +418,10 @@ class FrameRenderer:
         if not self.available or self._next >= self._n_frames:
             return
         # frames j with t_k <= t0 + j / rate < t_k + row_dt show row k
-        t_end = result.t[k] - self._t0 + result.row_dt
+        j = k - result.offset
+        t_end = result.t[j] - self._t0 + result.row_dt
         while self._next < self._n_frames and self._next / self.rate < t_end - _EPS:
-            self._poses.append(np.concatenate([result.position[k], result.quat[k]]))
+            self._poses.append(np.concatenate([result.position[j], result.quat[j]]))
             self.times.append(self._t0 + self._next / self.rate)
             self._next += 1
             if len(self._poses) == self.segment_frames:

@@ -82,9 +82,13 @@ class SimulationResult:
     timings: dict = dataclasses.field(default_factory=dict)
     #: Rows kept: row j is control step j * decimation (1: every control step).
     decimation: int = 1
-    #: Statistics of every control step, kept by the compiled loop whatever the decimation
-    #: (armftc.engine.loop: ``capsize_row`` and ``capsize_rp`` for ``capsize_deg``), or {}.
+    #: Statistics of every control step, whatever the rows kept (armftc.engine.loop):
+    #: ``steps`` done, ``capsize_row``, ``capsize_t`` and ``capsize_rp`` for
+    #: ``capsize_deg``; {} until the run ends.
     online: dict = dataclasses.field(default_factory=dict)
+    #: Row index of the first row the arrays hold: 0, unless ``simulate(window=...)``
+    #: kept only the latest rows (then row j is at index j - offset).
+    offset: int = 0
 
     @property
     def row_dt(self) -> float:
@@ -134,8 +138,8 @@ class SimulationResult:
                    **f)
 
     def trimmed(self) -> "SimulationResult":
-        """A copy holding only the filled rows."""
-        n = self.n
+        """A copy holding only the filled rows (those held: rows offset .. n - 1)."""
+        n = self.n - self.offset
         out = dataclasses.replace(self)
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
@@ -228,7 +232,7 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
              eta0=None, nu0=None, reset: bool = True,
              observers: Sequence[Observer] = (), reach_threshold: float = 0.05,
              recording=None, decimation: int = 1, engine: str = "auto",
-             capsize_deg: float = 60.0) -> SimulationResult:
+             capsize_deg: float = 60.0, window: int | None = None) -> SimulationResult:
     """Run the closed loop for ``duration`` seconds and return the time series and metrics.
 
     Args:
@@ -253,6 +257,10 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
         loop otherwise; "python" always runs the Python loop (same answers, slower).
       capsize_deg: roll or pitch limit whose first crossing the online statistics keep
         (``result.online``), for :func:`armftc.outcome.classify` of a decimated result.
+      window: keep only the latest rows, at least this many (None: all): memory no
+        longer grows with the duration. Row j is then at index j - ``result.offset``, and
+        observers must read each row within ``window`` rows of its filling (the Rerun
+        logger and the renderer do).
 
     Raises:
       ValueError: bad arguments.
@@ -271,6 +279,10 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
     if engine not in ENGINES:
         raise ValueError(f"engine: expected one of {', '.join(ENGINES)}, got {engine!r}")
     decimation = _check_decimation(decimation)
+    if window is not None and (isinstance(window, bool) or not isinstance(
+            window, (int, np.integer)) or window < 1):
+        raise ValueError(f"window: expected an integer number of rows >= 1 or None, got "
+                         f"{window!r}")
     if not isinstance(capsize_deg, (int, float)) or not 0 < capsize_deg <= 180:
         raise ValueError(f"capsize_deg: expected degrees in (0, 180], got {capsize_deg!r}")
     control_dt = plant.dt if control_dt is None else control_dt
@@ -288,6 +300,9 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
     from armftc.engine.loop import Fused, new_acc
     fused = Fused.build(plant, controller, reference) if engine == "auto" else None
     n_kept = (n_rows + decimation - 1) // decimation
+    span_rows = max(1, CHUNK_STEPS // decimation)
+    if window is not None:   # the window, and as much again, so that rows move seldom
+        n_kept = min(n_kept, 2 * int(window) + span_rows)
     if fused is not None:
         rows = np.full((n_kept, fused.width), np.nan)
         result = SimulationResult.from_rows(plant, controller, rows, fused.columns,
@@ -320,13 +335,14 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
                     obs.on_step(j, plant, result)
                     obs_time[i] += clock() - c0
 
+        keep = _Window(result, n_kept, window)
         if fused is not None:
             _run_fused(fused, result, rows, acc, n_rows, decimation, t0_plant, control_dt,
-                       substeps, reach_threshold, capsize_rad, notify, steps_done)
+                       substeps, reach_threshold, capsize_rad, notify, steps_done, keep)
         else:
             _run_python(plant, controller, reference, result, acc, n_rows, decimation,
                         t0_plant, control_dt, substeps, reach_threshold, capsize_rad,
-                        notify, steps_done)
+                        notify, steps_done, keep)
     except BaseException as exc:  # noqa: BLE001 - re-raised below, after flushing
         error = exc
         result.error = f"{type(exc).__name__}: {exc}"
@@ -345,7 +361,8 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
                          "capsize_t": None if row < 0 else t0_plant + row * control_dt,
                          "capsize_rp": [float(v) for v in
                                         acc[L.ACC_CAPSIZE_RP:L.ACC_CAPSIZE_RP + 2]],
-                         "steps": steps_done[0]}
+                         "steps": steps_done[0], "t0": t0_plant,
+                         "planned_rows": (n_rows + decimation - 1) // decimation}
         result.metrics = online_metrics(result, acc, steps_done[0], n_rows, t0=t0_plant,
                                         wall_time=sim_wall, reach_threshold=reach_threshold)
         for i, obs in enumerate(observers):  # metrics first, so that observers record them
@@ -368,16 +385,43 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
     return result
 
 
+class _Window:
+    """Where the rows of a run go: all of them, or (``window``) the latest ones, the held
+    rows moved to the front of the arrays when the next ones would not fit."""
+
+    def __init__(self, result: SimulationResult, capacity: int, window: int | None):
+        self.result, self.capacity, self.window = result, capacity, window
+
+    def make_room(self, j_end: int) -> None:
+        """Room for rows up to j_end - 1 (a window run only; the others have it all)."""
+        r = self.result
+        if self.window is None or j_end - r.offset <= self.capacity:
+            return
+        keep = min(self.window, r.n - r.offset)
+        start = r.n - r.offset - keep
+        shift = r.n - keep - r.offset
+        for f in dataclasses.fields(r):
+            v = getattr(r, f.name)
+            if isinstance(v, np.ndarray) and v.ndim >= 1 and f.name != "tau_max":
+                v[:keep] = v[start:start + keep].copy()
+                v[keep:] = np.nan
+        for v in r.telemetry.values():
+            v[:keep] = v[start:start + keep].copy()
+            v[keep:] = np.nan
+        r.offset += shift
+
+
 def _run_fused(fused, result, rows, acc, n_rows, decimation, t0, control_dt, substeps,
-               reach_threshold, capsize_rad, notify, steps_done) -> None:
+               reach_threshold, capsize_rad, notify, steps_done, keep) -> None:
     """The compiled loop in spans of CHUNK_STEPS control steps (rounded to the decimation),
     with the observers called for the rows of each span after it."""
     span = max(decimation, (CHUNK_STEPS // decimation) * decimation)
     k = 0
     while k < n_rows:
         k1 = min(n_rows, k + span)
+        keep.make_room((k1 + decimation - 1) // decimation)
         status, k_end = fused.run(k, k1, n_rows, decimation, t0, control_dt, substeps,
-                                  reach_threshold, capsize_rad, rows, acc)
+                                  reach_threshold, capsize_rad, rows, result.offset, acc)
         j0, j1 = result.n, (k_end + decimation - 1) // decimation
         result.n = j1
         steps_done[0] = k_end
@@ -389,7 +433,7 @@ def _run_fused(fused, result, rows, acc, n_rows, decimation, t0, control_dt, sub
 
 def _run_python(plant, controller, reference, result, acc, n_rows, decimation, t0_plant,
                 control_dt, substeps, reach_threshold, capsize_rad, notify,
-                steps_done) -> None:
+                steps_done, window) -> None:
     """The loop in Python, for any plant, controller, reference and disturbance."""
     from armftc.engine.loop import accumulate, accumulate_effort
 
@@ -408,7 +452,9 @@ def _run_python(plant, controller, reference, result, acc, n_rows, decimation, t
             raise ValueError(f"controller {result.controller!r} returned shape {tau.shape};"
                              " expected (4,) body-frame [X, Y, Z, N]")
         keep = k % decimation == 0
-        j = k // decimation
+        if keep:
+            window.make_room(k // decimation + 1)
+        j = k // decimation - result.offset
         tel = read_telemetry() if telemetry else {}
         rpy = plant.rpy
         if keep:
@@ -435,7 +481,7 @@ def _run_python(plant, controller, reference, result, acc, n_rows, decimation, t
         if keep:
             result.tau_applied[j] = plant.tau_applied
             result.tau_disturbance[j] = plant.tau_disturbance
-            result.n = j + 1
+            result.n = k // decimation + 1
         steps_done[0] = k + 1
         if keep:
-            notify(j, j + 1)
+            notify(result.n - 1, result.n)

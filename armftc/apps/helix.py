@@ -83,6 +83,11 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: Rows the helix run holds in memory (the latest; the recording has them all): its memory
+#: does not grow with the duration.
+WINDOW_ROWS = 20_000
+
+
 def main(argv: list[str] | None = None) -> int:
     from armftc.rendering import RenderingUnavailableError
 
@@ -162,7 +167,7 @@ def _main(argv: list[str] | None) -> int:
         result = armftc.simulate(plant, controller, reference, args.duration,
                                  disturbance=disturbance, control_dt=control_dt, eta0=eta0,
                                  observers=observers, recording=rec,
-                                 decimation=args.decimation)
+                                 decimation=args.decimation, window=WINDOW_ROWS)
     except armftc.SimulationDivergedError as exc:
         print(f"{_prog()}: {exc}", file=sys.stderr)
         if logger.outcome is not None:  # classified by the logger's on_end

@@ -134,8 +134,9 @@ def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
                 xquat, warning, hp, ws,
                 tau_max, law, lp, cs, tel_idx, s_lo,
                 ref_kind, ref_p, dist_kind, dist_p,
-                reach_threshold, capsize_rad, rows, acc, buf):
-    """Run control steps k0 .. k1 - 1 of one vehicle (module docstring).
+                reach_threshold, capsize_rad, rows, row0, acc, buf):
+    """Run control steps k0 .. k1 - 1 of one vehicle (module docstring); row j = k //
+    decimation is written at rows[j - row0].
 
     ``steps`` (1,) int64: the plant's step count (its time is steps dt), advanced here.
     ``law``, ``lp``, ``cs``: the compiled control law, its constants and its state
@@ -171,7 +172,7 @@ def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
         keep = k % decimation == 0
         j = k // decimation
         if keep:
-            row = rows[j]
+            row = rows[j - row0]
             row[0] = t
             for i in range(4):
                 row[1 + i] = eta[i]
@@ -238,7 +239,7 @@ def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
                    capsize_rad)
         accumulate_effort(acc, tau_a)
         if keep:
-            row = rows[j]
+            row = rows[j - row0]
             for i in range(4):
                 row[25 + i] = tau_a[i]
                 row[29 + i] = tau_u[i]
@@ -253,12 +254,12 @@ def closed_loop_armftc(
         k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps, plant_kind, sstate,
         mp, sws, ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat,
         xquat, warning, hp, ws, tau_max, lp, cs, tel_idx, s_lo, ref_kind, ref_p, dist_kind,
-        dist_p, reach_threshold, capsize_rad, rows, acc, buf):
+        dist_p, reach_threshold, capsize_rad, rows, row0, acc, buf):
     return closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps, plant_kind,
                        sstate, mp, sws, ma, da, body, nv, qvel, qfrc_applied, qfrc_passive,
                        qfrc_bias, xpos, xmat, xquat, warning, hp, ws, tau_max, K.armftc_law, lp, cs,
                        tel_idx, s_lo, ref_kind, ref_p, dist_kind, dist_p, reach_threshold,
-                       capsize_rad, rows, acc, buf)
+                       capsize_rad, rows, row0, acc, buf)
 
 
 @_jit
@@ -266,12 +267,12 @@ def closed_loop_rise(
         k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps, plant_kind, sstate,
         mp, sws, ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat,
         xquat, warning, hp, ws, tau_max, lp, cs, tel_idx, s_lo, ref_kind, ref_p, dist_kind,
-        dist_p, reach_threshold, capsize_rad, rows, acc, buf):
+        dist_p, reach_threshold, capsize_rad, rows, row0, acc, buf):
     return closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps, plant_kind,
                        sstate, mp, sws, ma, da, body, nv, qvel, qfrc_applied, qfrc_passive,
                        qfrc_bias, xpos, xmat, xquat, warning, hp, ws, tau_max, K.rise_law, lp, cs,
                        tel_idx, s_lo, ref_kind, ref_p, dist_kind, dist_p, reach_threshold,
-                       capsize_rad, rows, acc, buf)
+                       capsize_rad, rows, row0, acc, buf)
 
 
 #: the cached loop of each built-in law
@@ -342,7 +343,7 @@ class Fused:
         return cls(plant, pargs, cargs, rargs, dargs)
 
     def run(self, k0, k1, n_rows, decimation, t0, control_dt, substeps, reach_threshold,
-            capsize_rad, rows, acc) -> tuple[int, int]:
+            capsize_rad, rows, row0, acc) -> tuple[int, int]:
         """Control steps k0 .. k1 - 1 (see closed_loop); the plant's clock and last forces
         follow."""
         plant = self.plant
@@ -355,7 +356,7 @@ class Fused:
             k0, k1, n_rows, decimation, t0, control_dt, substeps, plant.dt, self.steps,
             *self.pargs, plant._tau_max, *law, c.params, c.state, self.tel_idx, self.s_lo,
             self.rargs[0], self.rargs[1], self.dargs[0], self.dargs[1],
-            reach_threshold, capsize_rad, rows, acc, self.buf)
+            reach_threshold, capsize_rad, rows, row0, acc, self.buf)
         b = self.buf
         steps = int(self.steps[0])
         if status in (1, 2):      # the step that raised does not count, as in Plant.step
