@@ -1,0 +1,386 @@
+"""The compiled engine (armftc.engine, armftc.batch): the compiled loop against the Python
+loop, against the previous numpy implementation (tests/previous), batches against single
+runs, and the memory-bounding options against full runs."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+from pathlib import Path
+
+import numba
+import numpy as np
+import pytest
+
+import armftc
+from armftc.batch import BatchRun, simulate_batch
+from armftc.controllers import make_controller
+from armftc.controllers.compiled import CompiledController
+from armftc.errors import SimulationDivergedError
+from armftc.metrics import compute_metrics
+
+ROOT = Path(__file__).resolve().parents[1]
+PLANTS = ("simplified", "mujoco-4dof", "mujoco")
+CONTROLLERS = ("known", "armftc", "rise")
+FIELDS = ("t", "eta", "eta_dot", "eta_d", "eta_d_dot", "e", "tau_cmd", "tau_applied",
+          "tau_disturbance", "nu", "position", "quat", "rpy")
+WALL = ("wall_time_s", "wall_time_total_s", "realtime_factor")
+
+
+def _run(plant, controller, duration, **kw):
+    p = plant if not isinstance(plant, str) else armftc.make_plant(plant)
+    c = make_controller(controller) if isinstance(controller, str) else controller
+    kw.setdefault("disturbance", armftc.PaperDisturbance())
+    kw.setdefault("eta0", (0.0, 1.0, 0.0, 0.0))
+    return armftc.simulate(p, c, armftc.Helix(), duration, **kw)
+
+
+def _same_rows(a, b, rows_b=slice(None)):
+    for f in FIELDS:
+        np.testing.assert_array_equal(getattr(a, f)[:a.n - a.offset],
+                                      getattr(b, f)[rows_b][:a.n - a.offset], err_msg=f)
+    assert a.telemetry.keys() == b.telemetry.keys()
+    for k in a.telemetry:
+        np.testing.assert_array_equal(a.telemetry[k][:a.n - a.offset],
+                                      b.telemetry[k][rows_b][:a.n - a.offset], err_msg=k)
+
+
+def _metrics(r):
+    return {k: v for k, v in r.metrics.items() if k not in WALL}
+
+
+# ============================================================== compiled vs Python loop
+@pytest.mark.parametrize("plant", PLANTS)
+@pytest.mark.parametrize("controller", CONTROLLERS)
+def test_compiled_loop_equals_the_python_loop_bit_for_bit(plant, controller):
+    """The compiled loop and the Python loop call the same kernels in the same order: any
+    difference (a read-out taken after instead of before a step, a disturbance evaluated at
+    the wrong time, a row written from the wrong buffer) shows as a differing bit."""
+    fast = _run(plant, controller, 1.5)
+    slow = _run(plant, controller, 1.5, engine="python")
+    assert fast.n == slow.n == 1500
+    _same_rows(fast, slow)
+    assert _metrics(fast) == _metrics(slow)
+    assert fast.online == slow.online
+
+
+def test_python_loop_runs_a_user_disturbance_and_reference_like_the_built_ins():
+    """A Python callable that computes the paper's disturbance (or the helix) sends the run
+    through the Python loop and its stage-by-stage RK4: it must give the compiled answers."""
+    paper, helix = armftc.PaperDisturbance(), armftc.Helix()
+    for plant in ("simplified", "mujoco"):
+        fast = _run(plant, "armftc", 1.0)
+        p = armftc.make_plant(plant)
+        slow = armftc.simulate(p, make_controller("armftc"), lambda t: helix(t), 1.0,
+                               disturbance=lambda t, eta, nu: paper(t, eta, nu),
+                               eta0=(0.0, 1.0, 0.0, 0.0))
+        _same_rows(fast, slow)
+
+
+# ============================================================== the previous implementation
+def _previous(plant, controller, duration):
+    sys.path.insert(0, str(ROOT / "tests"))
+    from previous import (controllers_armftc, controllers_rise, disturbances, plants_mujoco,
+                          plants_simplified, references, runner)
+    p = (plants_simplified.SimplifiedPlant() if plant == "simplified"
+         else plants_mujoco.MujocoPlant(dof=4 if plant == "mujoco-4dof" else 6))
+    c = {"known": controllers_armftc.KnownParameterFTC, "armftc": controllers_armftc.ARMFTC,
+         "rise": controllers_rise.RISE}[controller]()
+    return runner.simulate(p, c, references.Helix(), duration,
+                           disturbance=disturbances.PaperDisturbance(), eta0=(0, 1, 0, 0))
+
+
+def _max_diff(a, b, n):
+    return max(float(np.max(np.abs(getattr(a, f)[:n] - getattr(b, f)[:n])))
+               for f in ("eta", "eta_dot", "nu", "quat", "tau_cmd", "tau_applied"))
+
+
+@pytest.mark.parametrize("plant", PLANTS)
+@pytest.mark.parametrize("controller", CONTROLLERS)
+def test_engine_reproduces_the_previous_implementation(plant, controller):
+    """5 s of every plant and controller against the numpy implementation the engine
+    replaced (tests/previous). Measured: at most 3e-12 apart (the order of the sums in
+    numpy's BLAS calls and SIMD powers differs from the kernels' loops); 1e-9 is the bar."""
+    new, old = _run(plant, controller, 5.0), _previous(plant, controller, 5.0)
+    assert _max_diff(new, old, 5000) < 1e-9
+    for k in ("rms_error", "max_abs_error", "control_effort"):
+        np.testing.assert_allclose(new.metrics[k], old.metrics[k], rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("plant,controller", [
+    ("simplified", "known"), ("simplified", "armftc"), ("simplified", "rise"),
+    ("mujoco-4dof", "known"), ("mujoco-4dof", "armftc"), ("mujoco-4dof", "rise"),
+    ("mujoco", "known")])
+def test_engine_reproduces_the_previous_implementation_over_60_s(plant, controller):
+    """The whole 60 s helix of every run that does not capsize: measured at most 3.4e-11
+    apart (known on the 6-DOF plant)."""
+    new, old = _run(plant, controller, 60.0), _previous(plant, controller, 60.0)
+    assert _max_diff(new, old, 60000) < 1e-9
+    np.testing.assert_allclose(new.metrics["rms_error"], old.metrics["rms_error"], rtol=1e-9)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("controller", ["armftc", "rise"])
+def test_capsizing_runs_agree_until_the_capsize_and_capsize_at_the_same_time(controller):
+    """ARM-FTC and RISE on the 6-DOF plant roll over; after that the motion is chaotic and
+    round-off differences grow to metres (the previous implementation itself moves its
+    RMS x error from 4.01 to 3.46 m for a change of 2e-16 in the initial y, or to 3.48 m
+    with OpenBLAS's Haswell kernels: README, Results). What must hold: the trajectories
+    agree to 1e-9 over the first 15 s, and the capsize comes at the same control step."""
+    from armftc.outcome import classify
+    new, old = _run("mujoco", controller, 60.0), _previous("mujoco", controller, 60.0)
+    assert _max_diff(new, old, 15000) < 1e-9
+    a, b = classify(new), classify(old)
+    assert a.kind == b.kind == "capsized"
+    assert a.t == pytest.approx(b.t, abs=1e-12)
+
+
+# ============================================================== the 9-row table
+#: compare.py's table (60 s helix, paper disturbance, eta0 = (0, 1, 0, 0)) as measured on
+#: this engine: RMS e x, y, z, psi; tail RMS |e| (x, y, z); saturation fractions
+TABLE = {
+    ("simplified", "known"): ([0.0176, 0.0948, 0.0008, 0.0095], 0.00009, [0, 0, 0, 0]),
+    ("simplified", "armftc"): ([0.1630, 0.2193, 0.0040, 0.0987], 0.09421, [0, 0.06, 0, 0]),
+    ("simplified", "rise"): ([0.0231, 0.0938, 0.0017, 0.0211], 0.01159, [0, 0, 0, 0]),
+    ("mujoco-4dof", "known"): ([0.0175, 0.0948, 0.0008, 0.0095], 0.00009, [0, 0, 0, 0]),
+    ("mujoco-4dof", "armftc"): ([0.1623, 0.2185, 0.0043, 0.0983], 0.09381, [0, 0.06, 0, 0]),
+    ("mujoco-4dof", "rise"): ([0.0231, 0.0937, 0.0017, 0.0208], 0.01158, [0, 0, 0, 0]),
+    ("mujoco", "known"): ([0.0176, 0.0948, 0.0018, 0.0096], 0.00274, [0, 0, 0, 0]),
+}
+
+
+@pytest.mark.parametrize("plant,controller", sorted(TABLE))
+def test_the_nine_row_table_holds(plant, controller):
+    """README's comparison table, rounded as printed (the two capsizing rows are held by
+    the test above: their RMS after the roll-over is round-off-sensitive)."""
+    rms, tail, sat = TABLE[plant, controller]
+    m = _run(plant, controller, 60.0).metrics
+    np.testing.assert_allclose(m["rms_error"], rms, atol=5e-5)
+    assert float(np.linalg.norm(m["rms_error_tail"][:3])) == pytest.approx(tail, abs=5e-6)
+    np.testing.assert_allclose(m["saturation_fraction"], sat, atol=0.005)
+
+
+# ============================================================== decimation, window, metrics
+def test_metrics_and_rows_do_not_depend_on_decimation_or_window():
+    """Row j of a decimated run is control step j d of the full run, bit for bit; the
+    metrics, summed over every step, are the same numbers; a window holds the latest rows
+    of the full run."""
+    full = _run("mujoco", "armftc", 3.0)
+    for d in (7, 100):
+        r = _run("mujoco", "armftc", 3.0, decimation=d)
+        assert r.n == math.ceil(3000 / d) and r.decimation == d
+        _same_rows(r, full, slice(None, None, d))
+        assert _metrics(r) == _metrics(full)
+    w = _run("mujoco", "armftc", 3.0, window=250)
+    assert w.n == 3000 and w.offset > 0 and w.n - w.offset >= 250
+    assert len(w.t) < 3000                                   # the arrays are bounded
+    _same_rows(w, full, slice(w.offset, None))
+    assert _metrics(w) == _metrics(full)
+    wd = _run("mujoco", "armftc", 3.0, window=40, decimation=10)
+    _same_rows(wd, full, slice(10 * wd.offset, None, 10))
+
+
+@pytest.mark.parametrize("controller", CONTROLLERS)
+def test_online_metrics_equal_the_array_definition(controller):
+    """The loop sums the metrics as it goes; compute_metrics computes them from the full
+    arrays (numpy's pairwise sums): two implementations of the same definitions."""
+    r = _run("mujoco", controller, 4.0)
+    ref = compute_metrics(r, wall_time=r.metrics["wall_time_s"])
+    for k, v in ref.items():
+        if k in WALL:
+            continue
+        if isinstance(v, list):
+            np.testing.assert_allclose(r.metrics[k], v, rtol=1e-12, atol=1e-15, err_msg=k)
+        else:
+            assert r.metrics[k] == v, k
+
+
+def test_a_decimated_run_classifies_like_the_full_run():
+    """The capsize and the failure time come from the online record of every step, not
+    from the kept rows (a row every 0.1 s would see the capsize up to 0.1 s late)."""
+    from armftc.outcome import classify
+    full = _run("mujoco", "armftc", 30.0)
+    dec = _run("mujoco", "armftc", 30.0, decimation=100)
+    a, b = classify(full), classify(dec)
+    assert a == b and a.kind == "capsized" and a.t == pytest.approx(27.408, abs=1e-9)
+
+
+# ============================================================== compiled user controllers
+@numba.njit
+def _nan_after(t, eta, eta_dot, nu, ref_eta, ref_dot, ref_ddot, tau_max, params, state, tau):
+    """Proportional control that returns NaN after params[0] seconds (a diverging law)."""
+    for i in range(4):
+        state[i] = ref_eta[i] - eta[i]
+        tau[i] = 50.0 * state[i] if t < params[0] else math.nan
+    return 0
+
+
+class _Diverging(CompiledController):
+    name = "diverging"
+    law = staticmethod(_nan_after)
+
+    def __init__(self, t_nan=0.05):
+        super().__init__(law_params=[t_nan], state_size=4)
+
+
+def _pd():
+    sys.path.insert(0, str(ROOT))
+    from examples.pd_controller import PD
+    return PD
+
+
+def test_a_users_compiled_controller_runs_in_the_compiled_loop():
+    """examples/pd_controller.py: the compiled loop and the Python loop agree bit for bit,
+    and the compiled run really is the compiled loop (it keeps the telemetry layout)."""
+    PD = _pd()
+    fast, slow = _run("mujoco", PD(), 2.0), _run("mujoco", PD(), 2.0, engine="python")
+    _same_rows(fast, slow)
+    assert set(fast.telemetry) == {"s"}
+    from armftc.engine.loop import Fused
+    assert Fused.build(armftc.make_plant("mujoco"), PD(), armftc.Helix()) is not None
+    assert fast.metrics["rms_error"][1] < 1.0                 # it tracks
+
+
+def test_compiled_divergence_stops_with_the_time_and_state():
+    p = armftc.make_plant("mujoco")
+    with pytest.raises(SimulationDivergedError, match="non-finite command") as info:
+        _run(p, _Diverging(0.05), 1.0)
+    assert info.value.t == pytest.approx(0.05, abs=1.5e-3)
+
+
+def test_compiled_controller_rejects_a_bad_telemetry_layout():
+    class Bad(CompiledController):
+        law = staticmethod(_nan_after)
+        telemetry_layout = {"s": (0, 9)}
+    with pytest.raises(ValueError, match="outside the state"):
+        Bad(law_params=[1.0], state_size=4)
+
+
+# ============================================================== batches
+def _vehicle(i):
+    """Vehicle i: every parameter the plant reads moved by a different amount."""
+    p = armftc.AUVParams()
+    s = 1.0 + 0.05 * i
+    return dataclasses.replace(
+        p, mass=p.mass * s, inertia=tuple(v * (2.0 - s) for v in p.inertia),
+        added_mass=tuple(v * s for v in p.added_mass),
+        linear_damping=tuple(v / s for v in p.linear_damping),
+        buoyancy=p.buoyancy_force * (1.0 + 0.01 * i))
+
+
+def _batch_runs(n, plant_params=_vehicle):
+    ctrls = ("armftc", "rise", "known")
+    return [BatchRun(make_controller(ctrls[i % 3]), disturbance=armftc.PaperDisturbance(
+                amplitude=(20.0 * (1 + 0.1 * i), 20.0, 10.0, 20.0)),
+                params=plant_params(i), eta0=(0.0, 1.0 + 0.1 * i, 0.0, 0.0))
+            for i in range(n)]
+
+
+@pytest.mark.parametrize("plant", PLANTS)
+def test_batch_vehicles_equal_single_runs_of_their_own_vehicle(plant):
+    """Each vehicle of a 2-thread batch (its own mass, inertia, added mass, drag, buoyancy,
+    controller, disturbance and start) is bit for bit the single run on a plant built for
+    it: the per-vehicle parameters reach the right simulation, and a thread's plant carries
+    nothing over from the vehicle before."""
+    runs = _batch_runs(5)
+    batch = simulate_batch(plant, runs, 1.0, threads=2)
+    assert batch.failed() == []
+    for i, r in enumerate(runs):
+        params = r.params
+        if plant == "simplified":
+            p = armftc.make_plant("simplified", params)
+        else:
+            p = armftc.make_plant(plant, vehicle=armftc.Vehicle.load(
+                params=params, dof=4 if plant == "mujoco-4dof" else 6))
+        ctrl = make_controller(("armftc", "rise", "known")[i % 3])
+        single = armftc.simulate(p, ctrl, armftc.Helix(), 1.0, disturbance=r.disturbance,
+                                 eta0=r.eta0)
+        _same_rows(batch.results[i], single)
+        assert _metrics(batch.results[i]) == _metrics(single)
+    # and the vehicles really differ from one another
+    finals = [tuple(b.eta[-1]) for b in batch.results]
+    assert len(set(finals)) == len(finals)
+
+
+def test_batch_answers_do_not_depend_on_threads():
+    runs = _batch_runs(6)
+    one = simulate_batch("mujoco", runs, 0.5, threads=1)
+    two = simulate_batch("mujoco", _batch_runs(6), 0.5, threads=2)
+    for a, b in zip(one.results, two.results):
+        _same_rows(a, b)
+    assert one.control_steps == two.control_steps == 6 * 500
+
+
+def test_a_diverging_vehicle_is_reported_and_the_others_run_on():
+    """Vehicle 1 (compiled, NaN command) and vehicle 3 (a Python controller raising) fail;
+    0, 2 and 4 finish with the answers of their single runs."""
+    class Raises(armftc.Controller):
+        def __call__(self, t, state, ref):
+            if t > 0.02:
+                raise RuntimeError("boom")
+            return np.zeros(4)
+
+    runs = _batch_runs(5)
+    runs[1] = dataclasses.replace(runs[1], controller=_Diverging(0.1))
+    runs[3] = dataclasses.replace(runs[3], controller=Raises())
+    batch = simulate_batch("mujoco", runs, 0.5, threads=2)
+    assert batch.failed() == [1, 3]
+    assert isinstance(batch.errors[1], SimulationDivergedError)
+    assert isinstance(batch.errors[3], RuntimeError)
+    assert batch.results[1].n == pytest.approx(100, abs=1) and not batch.results[1].metrics[
+        "completed"]
+    for i in (0, 2, 4):
+        r = batch.results[i]
+        assert r.n == 500 and r.metrics["completed"]
+    ref = simulate_batch("mujoco", [_batch_runs(5)[2]], 0.5)
+    _same_rows(batch.results[2], ref.results[0])
+
+
+def test_batch_runs_a_python_controller_through_the_fallback():
+    """A controller that is not compiled runs through the Python loop: same answers as
+    simulate with it."""
+    class Proportional(armftc.Controller):
+        def __call__(self, t, state, ref):
+            return 40.0 * (ref.eta - state.eta)
+
+    runs = [BatchRun(Proportional(), params=_vehicle(i)) for i in range(2)]
+    batch = simulate_batch("mujoco", runs, 0.3, threads=2)
+    for i in range(2):
+        p = armftc.make_plant("mujoco", vehicle=armftc.Vehicle.load(params=_vehicle(i)))
+        single = armftc.simulate(p, Proportional(), armftc.Helix(), 0.3)
+        _same_rows(batch.results[i], single)
+
+
+@pytest.mark.parametrize("call,match", [
+    (lambda: simulate_batch("nope", _batch_runs(1), 1.0), "unknown plant"),
+    (lambda: simulate_batch("mujoco", [], 1.0), "at least one"),
+    (lambda: simulate_batch("mujoco", ["x"], 1.0), "BatchRun"),
+    (lambda: simulate_batch("mujoco", _batch_runs(1), 1.0, threads=0), "threads"),
+    (lambda: simulate_batch("mujoco", _batch_runs(1), -1.0), "duration"),
+    (lambda: simulate_batch("mujoco", _batch_runs(1), 1.0, control_dt=0.0015),
+     "integer multiple"),
+    (lambda: simulate_batch("simplified", _batch_runs(1), 1.0, model="auv.xml"), "model"),
+    (lambda: _run("mujoco", "armftc", 1.0, engine="gpu"), "engine"),
+    (lambda: _run("mujoco", "armftc", 1.0, decimation=0), "decimation"),
+    (lambda: _run("mujoco", "armftc", 1.0, window=0), "window"),
+    (lambda: _run("mujoco", "armftc", 1.0, capsize_deg=0), "capsize_deg"),
+])
+def test_bad_engine_and_batch_arguments_are_value_errors(call, match):
+    with pytest.raises(ValueError, match=match):
+        call()
+
+
+def test_set_params_equals_a_fresh_plant():
+    """MujocoPlant.set_params rewrites the rigid body as Vehicle.load does: the next run is
+    the run of a plant built for that vehicle."""
+    plant = armftc.make_plant("mujoco")
+    _run(plant, "armftc", 0.3)
+    plant.set_params(_vehicle(3))
+    a = _run(plant, "armftc", 0.5)
+    b = _run(armftc.make_plant("mujoco", vehicle=armftc.Vehicle.load(params=_vehicle(3))),
+             "armftc", 0.5)
+    _same_rows(a, b)
+    with pytest.raises(ValueError, match="AUVParams"):
+        plant.set_params("heavy")
