@@ -248,4 +248,7 @@ def test_wheel_ships_the_models_and_the_entry_points(tmp_path):
                 "armftc-figures = armftc.apps.figures:cli",
                 "armftc-robustness = armftc.apps.robustness:cli"):
         assert cmd in text
-    assert "armftc/campaign/execute.py" in names
+    # every module of the source tree is in it (a sub-package missing from pyproject's
+    # package list would install a package that fails on import)
+    for src in sorted((ROOT / "armftc").rglob("*.py")):
+        assert src.relative_to(ROOT).as_posix() in names, src

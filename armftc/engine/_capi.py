@@ -8,11 +8,13 @@ directly, without the GIL.
 
 from __future__ import annotations
 
+import ctypes
 import glob
 import os
 
 import llvmlite.binding as llvm
 import mujoco
+import numba
 from numba import types
 
 __all__ = ["library_path", "mj_step1", "mj_step2", "mj_jac", "mj_jacDot", "mj_fullM",
@@ -29,15 +31,26 @@ def library_path() -> str:
     raise ImportError(f"no MuJoCo shared library next to {mujoco.__file__}")
 
 
-# Loaded into LLVM's symbol table and declared by name (not by address), so that the kernels
-# that call them can be cached on disk and reloaded in another process.
-llvm.load_library_permanently(library_path())
-_p = _i64 = types.intp          # pointers as integers: the same C ABI on the 64-bit platforms
-_i, _d, _void = types.int32, types.float64, types.void
+if numba.config.DISABLE_JIT:
+    # NUMBA_DISABLE_JIT=1 (debugging, coverage, mutation testing): the kernels run as
+    # Python, and these are ctypes functions taking the same integer addresses
+    _lib = ctypes.CDLL(library_path())
+    _p = ctypes.c_void_p
+    _i, _d, _void = ctypes.c_int, ctypes.c_double, None
 
+    def _bind(name, restype, *argtypes):
+        fn = getattr(_lib, name)
+        fn.argtypes, fn.restype = list(argtypes), restype
+        return fn
+else:
+    # Loaded into LLVM's symbol table and declared by name (not by address), so that the
+    # kernels that call them can be cached on disk and reloaded in another process.
+    llvm.load_library_permanently(library_path())
+    _p = types.intp             # pointers as integers: the same C ABI on the 64-bit platforms
+    _i, _d, _void = types.int32, types.float64, types.void
 
-def _bind(name, restype, *argtypes):
-    return types.ExternalFunction(name, restype(*argtypes))
+    def _bind(name, restype, *argtypes):
+        return types.ExternalFunction(name, restype(*argtypes))
 
 
 mj_step1 = _bind("mj_step1", _void, _p, _p)
