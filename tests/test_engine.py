@@ -65,6 +65,23 @@ def test_compiled_loop_equals_the_python_loop_bit_for_bit(plant, controller):
     assert fast.online == slow.online
 
 
+@pytest.mark.parametrize("plant", ["simplified", "mujoco"])
+def test_compiled_set_point_regulation_without_disturbance_equals_the_python_loop(plant):
+    """The other reference and disturbance kinds of the kernels: a constant pose and no
+    disturbance (the helix tests above only reach the helix and the paper's)."""
+    ref = armftc.Constant((0.5, -0.3, 0.2, 0.4))
+    runs = []
+    for engine in ("auto", "python"):
+        p = armftc.make_plant(plant)
+        runs.append(armftc.simulate(p, make_controller("armftc"), ref, 1.0, engine=engine,
+                                    disturbance=armftc.NoDisturbance(), eta0=(0, 0, 0, 0)))
+    _same_rows(*runs)
+    np.testing.assert_array_equal(runs[0].eta_d, np.tile([0.5, -0.3, 0.2, 0.4], (1000, 1)))
+    np.testing.assert_array_equal(runs[0].eta_d_dot, 0.0)
+    np.testing.assert_array_equal(runs[0].tau_disturbance, 0.0)
+    assert np.all(np.abs(runs[0].e[-1]) < np.abs(runs[0].e[0]) + 1e-12)   # it regulates
+
+
 def test_python_loop_runs_a_user_disturbance_and_reference_like_the_built_ins():
     """A Python callable that computes the paper's disturbance (or the helix) sends the run
     through the Python loop and its stage-by-stage RK4: it must give the compiled answers."""
