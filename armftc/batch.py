@@ -174,9 +174,10 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
     done = [0]
     lock = threading.Lock()
     queue = iter(range(len(runs)))
+    stop = threading.Event()          # set on Ctrl-C: the threads take no further vehicle
 
     def worker() -> None:
-        while True:
+        while not stop.is_set():
             with lock:
                 i = next(queue, None)
             if i is None:
@@ -205,7 +206,12 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
         worker()
     else:
         with ThreadPoolExecutor(threads, thread_name_prefix="armftc-batch") as pool:
-            for f in [pool.submit(worker) for _ in range(threads)]:
-                f.result()
+            futures = [pool.submit(worker) for _ in range(threads)]
+            try:
+                for f in futures:
+                    f.result()
+            except BaseException:     # KeyboardInterrupt: finish the vehicles under way only
+                stop.set()
+                raise
     wall = time.perf_counter() - wall0
     return BatchResult(results, errors, wall, threads, int(sum(steps)))

@@ -6,12 +6,19 @@ Rerun logger, the renderer, a progress bar) watch the loop through three calls:
     on_start(plant, controller, result, recording)
                                              before the first step; ``recording`` is the
                                              Rerun stream given to ``simulate`` (or None)
-    on_step(k, plant, result)                after row k of ``result`` is filled and the
-                                             plant has advanced over control period k
+    on_step(k, plant, result)                after row k of ``result`` is filled (row k is
+                                             at index k - result.offset of its arrays)
     on_end(result, error)                    always, also when the run failed (error is the
                                              exception, or None); flush here
 
 so a run that diverges or is interrupted still leaves everything up to the failure behind.
+In the Python loop ``on_step(k)`` comes right after control period k; the compiled loop
+(:mod:`armftc.engine.loop`) runs spans of CHUNK_STEPS control steps and then calls
+``on_step`` for each row of the span in order, with the plant already at the span's end:
+read the row from ``result``, not the state from ``plant``.
+
+Rows: row j is control step j * ``decimation``; with ``window`` only the latest rows are
+held. The metrics are summed over every control step as the run goes, whatever is kept.
 
 Controller telemetry: a controller may have ``telemetry() -> dict[str, array]``, its internal
 signals after the last call (ARM-FTC: ``s``, ``phi_hat``, ``integral``; RISE: ``s``,
@@ -19,7 +26,8 @@ signals after the last call (ARM-FTC: ``s``, ``phi_hat``, ``integral``; RISE: ``
 every control call, and keeps each key as a (N, *shape) series in
 ``SimulationResult.telemetry``; the logger records each one under ``controller/<key>``, and
 the reaching-time metric reads ``s`` from there. The keys and shapes must stay the same
-during a run. A controller without ``telemetry()`` records none.
+during a run. A controller without ``telemetry()`` records none. (A compiled controller's
+telemetry is its ``telemetry_layout``, copied by the compiled loop.)
 """
 
 from __future__ import annotations

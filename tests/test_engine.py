@@ -57,12 +57,19 @@ def test_compiled_loop_equals_the_python_loop_bit_for_bit(plant, controller):
     """The compiled loop and the Python loop call the same kernels in the same order: any
     difference (a read-out taken after instead of before a step, a disturbance evaluated at
     the wrong time, a row written from the wrong buffer) shows as a differing bit."""
-    fast = _run(plant, controller, 1.5)
-    slow = _run(plant, controller, 1.5, engine="python")
+    pf, ps = armftc.make_plant(plant), armftc.make_plant(plant)
+    fast = _run(pf, controller, 1.5)
+    slow = _run(ps, controller, 1.5, engine="python")
     assert fast.n == slow.n == 1500
     _same_rows(fast, slow)
     assert _metrics(fast) == _metrics(slow)
     assert fast.online == slow.online
+    # and the plant is left where the Python loop leaves it, with the last step's forces
+    assert pf.t == ps.t == pytest.approx(1.5)
+    np.testing.assert_array_equal(pf.state_vector(), ps.state_vector())
+    for attr in ("tau_commanded", "tau_applied", "tau_disturbance"):
+        np.testing.assert_array_equal(getattr(pf, attr), getattr(ps, attr), err_msg=attr)
+    np.testing.assert_array_equal(pf.tau_applied, fast.tau_applied[-1])
 
 
 @pytest.mark.parametrize("plant", ["simplified", "mujoco"])
@@ -200,11 +207,17 @@ def test_metrics_and_rows_do_not_depend_on_decimation_or_window():
 
 
 @pytest.mark.parametrize("controller", CONTROLLERS)
-def test_online_metrics_equal_the_array_definition(controller):
+@pytest.mark.parametrize("threshold", [0.05, 1e9, 0.0], ids=["settles", "never-above",
+                                                           "always-above"])
+def test_online_metrics_equal_the_array_definition(controller, threshold):
     """The loop sums the metrics as it goes; compute_metrics computes them from the full
-    arrays (numpy's pairwise sums): two implementations of the same definitions."""
-    r = _run("mujoco", controller, 4.0)
-    ref = compute_metrics(r, wall_time=r.metrics["wall_time_s"])
+    arrays (numpy's pairwise sums): two implementations of the same definitions, also at
+    the reaching time's edge cases (below the threshold from the start: t0; above it at
+    the end: None)."""
+    r = _run("mujoco", controller, 4.0, reach_threshold=threshold)
+    ref = compute_metrics(r, wall_time=r.metrics["wall_time_s"], reach_threshold=threshold)
+    assert r.metrics["reaching_time_s"] == {1e9: 0.0, 0.0: None}.get(
+        threshold, r.metrics["reaching_time_s"])
     for k, v in ref.items():
         if k in WALL:
             continue
@@ -260,11 +273,51 @@ def test_a_users_compiled_controller_runs_in_the_compiled_loop():
     assert fast.metrics["rms_error"][1] < 1.0                 # it tracks
 
 
+@pytest.mark.parametrize("engine", ["auto", "python"])
+def test_a_diverging_rk4_plant_stops_with_the_time_and_state(engine):
+    """Drag 1e4 times the vehicle's with a 50 ms step: RK4 is unstable (d dt / m >> 2.8) and
+    the state overflows; both loops stop at the same step with SimulationDivergedError."""
+    p = armftc.AUVParams()
+    stiff = dataclasses.replace(p, linear_damping=tuple(v * 1e4 for v in p.linear_damping))
+    plant = armftc.make_plant("simplified", stiff, dt=0.05)
+    with pytest.raises(SimulationDivergedError, match="non-finite state") as info:
+        armftc.simulate(plant, make_controller("known"), armftc.Helix(), 5.0,
+                        eta0=(0, 1, 0, 0), engine=engine)
+    assert info.value.t == pytest.approx(0.15)
+
+
 def test_compiled_divergence_stops_with_the_time_and_state():
     p = armftc.make_plant("mujoco")
     with pytest.raises(SimulationDivergedError, match="non-finite command") as info:
         _run(p, _Diverging(0.05), 1.0)
     assert info.value.t == pytest.approx(0.05, abs=1.5e-3)
+
+
+@numba.njit
+def _status_after(t, eta, eta_dot, nu, ref_eta, ref_dot, ref_ddot, tau_max, params, state,
+                  tau):
+    """Zero thrust, then status 7 from params[0] seconds on (a law that refuses)."""
+    for i in range(4):
+        tau[i] = 0.0
+    return 7 if t >= params[0] else 0
+
+
+class _Refusing(CompiledController):
+    name = "refusing"
+    law = staticmethod(_status_after)
+
+    def __init__(self):
+        super().__init__(law_params=[0.05], state_size=4)
+
+
+@pytest.mark.parametrize("engine", ["auto", "python"])
+def test_a_law_status_stops_the_run_with_its_number(engine):
+    """A nonzero status from a compiled law ends the run with a ValueError naming it, in the
+    compiled loop as in the Python one, and the rows before it are kept."""
+    keep = armftc.runner.KeepResult()
+    with pytest.raises(ValueError, match="status 7"):
+        _run("mujoco", _Refusing(), 1.0, engine=engine, observers=[keep])
+    assert keep.result.n == 50 and keep.result.t[49] == pytest.approx(0.049)
 
 
 def test_compiled_controller_rejects_a_bad_telemetry_layout():
