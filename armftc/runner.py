@@ -450,6 +450,7 @@ def _run_python(plant, controller, reference, result, acc, n_rows, decimation, t
     tau_max = np.ascontiguousarray(plant.params.tau_max_array, dtype=float)
     no_s = np.full(4, np.nan)
     tail0 = n_rows // 2
+    f = lambda x: np.ascontiguousarray(x, dtype=float)  # noqa: E731
     for k in range(n_rows):
         t = t0_plant + k * control_dt
         eta, eta_dot = plant.eta, plant.eta_dot
@@ -482,7 +483,6 @@ def _run_python(plant, controller, reference, result, acc, n_rows, decimation, t
         for _ in range(substeps):
             plant.step(tau)
         s = np.asarray(tel["s"], dtype=float) if "s" in tel else no_s
-        f = lambda x: np.ascontiguousarray(x, dtype=float)  # noqa: E731
         accumulate(acc, k, tail0, f(ref.eta), f(eta), f(tau), tau_max,
                    f(s) if s.shape == (4,) else no_s, f(rpy), reach_threshold, capsize_rad)
         accumulate_effort(acc, f(plant.tau_applied))

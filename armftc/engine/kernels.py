@@ -469,6 +469,22 @@ def regressor(psi, q, v, a, Z):
 
 
 @_jit
+def elapsed(cs, i, t):
+    """Seconds since a law's previous call, its time kept at cs[i] and a "called" flag at
+    cs[i + 1] (0 on the first call after a reset); negative if time went backwards, and
+    then the clock is left as it was."""
+    if cs[i + 1] == 0.0:
+        dt = 0.0
+    else:
+        dt = t - cs[i]
+        if dt < 0:
+            return dt
+    cs[i] = t
+    cs[i + 1] = 1.0
+    return dt
+
+
+@_jit
 def _sign(x):
     return 1.0 if x > 0 else (-1.0 if x < 0 else (0.0 if x == 0 else x))
 
@@ -487,14 +503,9 @@ def armftc_law(t, eta, eta_dot, q, ref_eta, ref_eta_dot, ref_eta_ddot, tau_max, 
     freeze, adaptive = g[32] != 0.0, g[33] != 0.0
     integral, phi_hat, phi_dot = cs[0:4], cs[4:36], cs[36:68]
     e_prev, s, tau_world = cs[68:72], cs[72:76], cs[76:80]
-    if cs[82] == 0.0:
-        dt = 0.0
-    else:
-        dt = t - cs[81]
-        if dt < 0:
-            return 1
-    cs[81] = t
-    cs[82] = 1.0
+    dt = elapsed(cs, 81, t)
+    if dt < 0:
+        return 1
     if cs[80] != 0.0:
         for i in range(4):
             integral[i] += dt * e_prev[i]
@@ -569,14 +580,9 @@ def rise_law(t, eta, eta_dot, nu, ref_eta, ref_eta_dot, ref_eta_ddot, tau_max, g
     a1, a2, ks, b = g[0], g[1], g[2], g[3]
     integral, e2_0, prev = cs[0:4], cs[4:8], cs[8:12]
     s, tau_world = cs[12:16], cs[16:20]
-    if cs[23] == 0.0:
-        dt = 0.0
-    else:
-        dt = t - cs[22]
-        if dt < 0:
-            return 1
-    cs[22] = t
-    cs[23] = 1.0
+    dt = elapsed(cs, 22, t)
+    if dt < 0:
+        return 1
     if cs[21] != 0.0:
         for i in range(4):
             integral[i] += dt * prev[i]

@@ -212,13 +212,15 @@ def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
         if not _finite(tau):
             return 4, k
         K.saturate(tau, tau_max, tau_a)
-        for _ in range(substeps):
+        for sub in range(substeps):
             tp = steps[0] * dt
             if plant_kind == PLANT_MUJOCO:
-                if dist_kind != DIST_NONE:
+                # the disturbance sees the pose at the start of each plant step: the
+                # control step's read-out for the first one, a new read-out after that
+                if sub > 0 and dist_kind != DIST_NONE:
                     K.mj_readout(body, nnu == 6, xpos, xmat, xquat, ws, nv, s_eta, s_eta_dot,
                                  s_nu4, s_rpy)
-                K.disturbance(dist_kind, tp, s_eta, dist_p, tau_u)
+                K.disturbance(dist_kind, tp, eta if sub == 0 else s_eta, dist_p, tau_u)
                 st = K.mj_plant_step(ma, da, body, nv, qvel, qfrc_applied, qfrc_passive,
                                      qfrc_bias, xpos, xmat, warning, hp, ws, tau_a, tau_u)
                 steps[0] += 1
