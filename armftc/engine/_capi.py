@@ -17,7 +17,7 @@ import mujoco
 import numba
 from numba import types
 
-__all__ = ["library_path", "mj_step1", "mj_step2", "mj_jac", "mj_jacDot", "mj_fullM",
+__all__ = ["library_path", "SUPPORTED_MUJOCO", "check_mujoco", "mj_step1", "mj_step2", "mj_jac", "mj_jacDot", "mj_fullM",
            "mju_cholFactor", "mju_cholSolve", "mj_fwdActuation"]
 
 
@@ -30,6 +30,45 @@ def library_path() -> str:
             return found[0]
     raise ImportError(f"no MuJoCo shared library next to {mujoco.__file__}")
 
+
+#: The MuJoCo releases armftc's engine is tested on (pyproject.toml declares the same range):
+#: the kernels call MuJoCo's C functions by symbol, with the argument lists of these releases,
+#: so another release may change a signature under them.
+SUPPORTED_MUJOCO = ((4, 0), (4, 2))          # >= 4.0, < 4.2
+SUPPORTED_TEXT = "mujoco>=4.0,<4.2"
+
+#: every function bound below
+_FUNCTIONS = ("mj_step1", "mj_step2", "mj_fwdActuation", "mj_jac", "mj_jacDot", "mj_fullM",
+              "mju_cholFactor", "mju_cholSolve")
+
+
+def _release(version: str) -> tuple[int, int]:
+    parts = []
+    for piece in str(version).split(".")[:2]:
+        digits = "".join(ch for ch in piece if ch.isdigit()) or "0"
+        parts.append(int(digits))
+    return tuple(parts + [0] * (2 - len(parts)))
+
+
+def check_mujoco(version: str, lib) -> None:
+    """One line, as an ImportError, when ``lib`` (the MuJoCo shared library, a ctypes CDLL)
+    lacks a function the kernels call; a RuntimeWarning when ``version`` is outside the
+    tested range (the symbols are there, but an argument list may have changed)."""
+    missing = [name for name in _FUNCTIONS if not hasattr(lib, name)]
+    if missing:
+        raise ImportError(
+            f"armftc's engine cannot bind {', '.join(missing)} in the installed mujoco "
+            f"{version}; armftc supports {SUPPORTED_TEXT}: pip install '{SUPPORTED_TEXT}'")
+    lo, hi = SUPPORTED_MUJOCO
+    if not lo <= _release(version) < hi:
+        import warnings
+        warnings.warn(f"armftc is tested with {SUPPORTED_TEXT}, the installed mujoco is "
+                      f"{version}: the engine binds MuJoCo's C functions by name and may "
+                      f"compute wrong results if their arguments changed", RuntimeWarning,
+                      stacklevel=2)
+
+
+check_mujoco(mujoco.__version__, ctypes.CDLL(library_path()))
 
 if numba.config.DISABLE_JIT:
     # NUMBA_DISABLE_JIT=1 (debugging, coverage, mutation testing): the kernels run as
