@@ -99,17 +99,18 @@ class SensorNoise:
         return dataclasses.replace(self, seed=int(seed))
 
 
-def parse_current(text: str) -> tuple[float, float, float]:
-    """"vx,vy,vz" (m/s, world frame) -> a 3-tuple; ValueError naming the problem."""
+def parse_current(text: str, option: str = "--current") -> tuple[float, float, float]:
+    """"vx,vy,vz" (m/s, world frame) -> a 3-tuple; ValueError naming ``option`` (the flag
+    the user typed) and the problem."""
     parts = [p for p in str(text).replace(" ", "").split(",") if p != ""]
     try:
         values = tuple(float(p) for p in parts)
     except ValueError:
-        raise ValueError(f"--current: expected vx,vy,vz in m/s, got {text!r}") from None
+        raise ValueError(f"{option}: expected vx,vy,vz in m/s, got {text!r}") from None
     if len(values) != 3 or not all(math.isfinite(v) for v in values):
-        raise ValueError(f"--current: expected three finite numbers vx,vy,vz, got {text!r}")
+        raise ValueError(f"{option}: expected three finite numbers vx,vy,vz, got {text!r}")
     if math.sqrt(sum(v * v for v in values)) > 5.0:
-        raise ValueError(f"--current: {text!r} is faster than 5 m/s, beyond any ocean "
+        raise ValueError(f"{option}: {text!r} is faster than 5 m/s, beyond any ocean "
                          f"current this model is meant for")
     return values
 

@@ -689,4 +689,6 @@ class RerunLogger:
     def _flush_stream(self) -> None:
         rec = self.recording if self.recording is not None else rr.get_global_data_recording()
         if rec is not None:
-            rec.flush()  # blocking until the data is written to the sink
+            # blocking until the data is written to the sink; a failed write is an OSError
+            from armftc.outputs import flush_recording
+            flush_recording(rec)

@@ -66,8 +66,9 @@ def _compiled(path: str, mtime_ns: int, size: int, not_simple: str | None) -> mu
         spec.body(not_simple).simple = 0
         return spec.compile()
     except Exception as exc:  # mujoco raises ValueError with a multi-line XML report
-        first = str(exc).strip().splitlines()
-        reason = first[0] if first else type(exc).__name__
+        lines = [line.strip() for line in str(exc).strip().splitlines() if line.strip()]
+        # its first line is only "XML parse error 8:"; the cause and the line number follow
+        reason = " ".join(lines).replace(": Error=", ": ") if lines else type(exc).__name__
         raise ValueError(f"could not load MJCF model {path}: {reason}") from None
 
 

@@ -115,7 +115,7 @@ def memory(n: int, duration: float, threads: int) -> None:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("--quick", action="store_true", help="shorter runs, N up to 1024")
     ap.add_argument("--memory", type=int, default=None, metavar="N",
                     help="only: peak RSS of a batch of N vehicles x 60 s")

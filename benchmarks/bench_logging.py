@@ -64,7 +64,7 @@ def _run(args, observers=(), recording=None):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("--duration", type=float, default=10.0, help="simulated seconds")
     ap.add_argument("--controller", default="armftc")
     ap.add_argument("--rate", type=float, default=30.0, help="frames per simulated second")

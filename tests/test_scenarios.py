@@ -113,7 +113,8 @@ def test_ctrl_c_leaves_a_readable_recording(tmp_path):
     """Ctrl-C on a simulated-time trigger, not a wall-clock sleep: the user controller sends
     SIGINT to its own process when the simulated t first reaches t_stop (os.kill handles a
     signal sent to the calling process before it returns, so KeyboardInterrupt is raised in
-    that very call, before the row at t_stop is recorded)."""
+    that very call, before the row at t_stop is recorded). The partial recording goes beside
+    the target (int.partial.rrd); an existing int.rrd stays as it was, byte for byte."""
     from armftc.recording import read_recording
 
     t_stop, dt = 0.5, 1e-3
@@ -129,13 +130,17 @@ def test_ctrl_c_leaves_a_readable_recording(tmp_path):
         "            self.sent = True\n"
         "            os.kill(os.getpid(), signal.SIGINT)\n"
         "        return 300 * (ref.eta - state.eta) + 100 * (ref.eta_dot - state.eta_dot)\n")
+    (tmp_path / "int.rrd").write_bytes(b"an earlier recording")
     r = _helix(tmp_path, "--plant", "simplified", "--controller", "./stopper.py:Stop",
                "--duration", "3", "--dt", str(dt), "--no-render", "--quiet",
                "--decimation", "1", "--save", "int.rrd")
     assert r.returncode == 130, r.stderr
     assert f"interrupted at simulated t = {t_stop:.3f} s" in r.stderr
-    assert "Traceback" not in r.stderr
-    content = read_recording(tmp_path / "int.rrd")
+    assert "int.partial.rrd" in r.stderr and "Traceback" not in r.stderr
+    assert (tmp_path / "int.rrd").read_bytes() == b"an earlier recording"
+    left = sorted(p.name for p in tmp_path.iterdir() if p.name != "__pycache__")
+    assert left == ["int.partial.rrd", "int.rrd", "stopper.py"]   # no temporary file left
+    content = read_recording(tmp_path / "int.partial.rrd")
     times = content["error/x"]["times"]
     # rows 0 .. t_stop - dt, one per control step: up to the interruption, no further
     assert len(times) == round(t_stop / dt)
@@ -217,12 +222,14 @@ def test_console_scripts_are_the_scenarios():
     from importlib.metadata import entry_points
 
     from armftc.apps import compare, figures, helix, robustness
+    from armftc.engine import warmup
     eps = {ep.name: ep for ep in entry_points(group="console_scripts")
            if ep.name.startswith("armftc-")}
     assert {n: eps[n].load() for n in eps} == {"armftc-helix": helix.cli,
                                                "armftc-compare": compare.cli,
                                                "armftc-figures": figures.cli,
-                                               "armftc-robustness": robustness.cli}
+                                               "armftc-robustness": robustness.cli,
+                                               "armftc-warmup": warmup.cli}
     for script, module in (("helix.py", "helix"), ("compare.py", "compare"),
                            ("paper_figures.py", "figures"), ("robustness.py", "robustness")):
         text = (ROOT / "scenarios" / script).read_text()

@@ -49,7 +49,7 @@ def read_equivalents(path: Path = EQUIVALENTS) -> dict[str, str]:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
     parser.add_argument("--markdown", action="store_true", help="print the table as Markdown")
     parser.add_argument("--limit", type=int, default=200, help="list at most this many")
     args = parser.parse_args(argv)

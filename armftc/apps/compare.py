@@ -33,7 +33,9 @@ CONTROLLERS = ("known", "armftc", "rise")
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0] + "\n\n" + __doc__.split("\n\n")[2],
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--plants", nargs="+", default=list(PLANTS), choices=PLANTS)
     parser.add_argument("--controllers", nargs="+", default=list(CONTROLLERS),
                         help="names or module:Class (default: known armftc rise)")
@@ -54,18 +56,27 @@ def main(argv: list[str] | None = None) -> int:
 
     from armftc.campaign.execute import run_campaign
     from armftc.campaign.spec import CampaignSpec
+    from armftc.controllers import make_controller
+    from armftc.engine.warmup import compile_notice
     from armftc.environment import parse_current
     from armftc.metrics import format_table
+    from armftc.outputs import check_output_file, write_text
 
-    if args.json is not None and not args.json.resolve().parent.is_dir():
-        raise ValueError(f"--json: directory {str(args.json.parent)!r} does not exist")
+    if args.json is not None:
+        check_output_file(args.json, "--json")
+    for name in args.controllers:
+        try:
+            make_controller(name)
+        except ValueError as exc:
+            raise ValueError(f"--controllers: {exc}") from None
     if args.roll_pitch_hold and args.actuators != ["thrusters"]:
         raise ValueError("--roll-pitch-hold acts through the thrusters: use --actuators "
                          "thrusters")
     currents = [[0.0, 0.0, 0.0]] if args.currents is None else \
-        [list(parse_current(c)) for c in args.currents]
+        [list(parse_current(c, "--currents")) for c in args.currents]
     disturbances = {v: args.disturbance or ("paper" if v == "paper" else "none")
                     for v in args.vehicles}
+    compile_notice()
     rows = []
     for vehicle in args.vehicles:
         # the nominal case of a campaign: one draw, no uncertainty (armftc.campaign)
@@ -96,7 +107,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  {m['plant']:<12} {m['controller']:<10} {math.degrees(roll):6.2f} "
                   f"{math.degrees(pitch):6.2f}  {m['outcome']}")
     if args.json is not None:
-        args.json.write_text(json.dumps(rows, indent=2) + "\n")
+        write_text(args.json, json.dumps(rows, indent=2) + "\n")
         print(f"metrics written to {args.json}")
     return 0
 

@@ -21,14 +21,16 @@ from armftc.cli import positive_float, run_main
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0] + "\n\n" + __doc__.split("\n\n")[2],
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--plant", default="simplified",
                         choices=("simplified", "mujoco-4dof", "mujoco"))
     parser.add_argument("--duration", type=positive_float, default=60.0)
     parser.add_argument("--dt", type=positive_float, default=1e-3)
     parser.add_argument("--disturbance", default="paper", choices=("paper", "none"))
     parser.add_argument("--out", type=Path, default=Path("figures"),
-                        help="output directory (created)")
+                        help="output folder (created if its parent exists; default figures)")
     args = parser.parse_args(argv)
 
     import armftc
@@ -36,7 +38,11 @@ def main(argv: list[str] | None = None) -> int:
     from armftc.controllers import make_controller
     from armftc.metrics import format_table
 
-    args.out.mkdir(parents=True, exist_ok=True)
+    from armftc.engine.warmup import compile_notice
+    from armftc.outputs import Outputs, check_output_dir
+
+    check_output_dir(args.out, "--out")
+    compile_notice()
     results = {}
     for name in ("known", "armftc", "rise"):
         plant = armftc.make_plant(args.plant, dt=args.dt)
@@ -44,14 +50,18 @@ def main(argv: list[str] | None = None) -> int:
             plant, make_controller(name), armftc.Helix(), args.duration,
             disturbance=armftc.make_disturbance(args.disturbance), eta0=(0.0, 1.0, 0.0, 0.0))
         print(f"{name:>7}: done in {results[name].metrics['wall_time_s']:.1f} s", flush=True)
-    paths = [
-        figures.figure_response(results["known"], args.out / "fig3_known.png", number=3),
-        figures.figure_response(results["armftc"], args.out / "fig4_armftc.png", number=4),
-        figures.figure_rise(results["rise"], args.out / "fig5_rise.png"),
-        figures.figure_errors(results, args.out / "fig6_errors.png"),
-    ]
+    args.out.mkdir(exist_ok=True)
     metrics = [r.metrics for r in results.values()]
-    (args.out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    # each file to a temporary name, all renamed into place together at the end
+    with Outputs() as out:
+        figures.figure_response(results["known"], out.add(args.out / "fig3_known.png"),
+                                number=3)
+        figures.figure_response(results["armftc"], out.add(args.out / "fig4_armftc.png"),
+                                number=4)
+        figures.figure_rise(results["rise"], out.add(args.out / "fig5_rise.png"))
+        figures.figure_errors(results, out.add(args.out / "fig6_errors.png"))
+        out.add(args.out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    paths = [p for p in out.written if p.suffix == ".png"]
     print(format_table(metrics))
     for p in paths:
         print(f"wrote {p}")

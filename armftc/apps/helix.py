@@ -18,9 +18,11 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 from armftc.params import PRESETS
 from armftc.scenario import ACTUATORS, DEFAULT_HOLD
+from armftc.outputs import close_recording
 from armftc.cli import nonnegative_float, nonnegative_int, positive_float, positive_int, \
     prog_name, run_main
 
@@ -123,14 +125,17 @@ def main(argv: list[str] | None = None) -> int:
 
 def _main(argv: list[str] | None) -> int:
     args = build_parser().parse_args(argv)
-    if args.video is not None and args.video.suffix.lower() != ".mp4":
-        raise ValueError(f"--video: expected a .mp4 path, got {str(args.video)!r}")
     if args.no_render and (args.render or args.video):
         raise ValueError("--no-render contradicts --render/--video")
-    if args.metrics is not None and not args.metrics.parent.exists():
-        raise ValueError(f"--metrics: directory {str(args.metrics.parent)!r} does not exist")
-    if args.save is not None and not Path(args.save).resolve().parent.exists():
-        raise ValueError(f"--save: directory {str(Path(args.save).parent)!r} does not exist")
+    # Every output is checked before anything runs (armftc.outputs): one line, exit 2.
+    from armftc.outputs import check_output_file
+    to_file = _saves_to_file(args)
+    if to_file:
+        check_output_file(args.save, "--save")
+    if args.metrics is not None:
+        check_output_file(args.metrics, "--metrics")
+    if args.video is not None:
+        check_output_file(args.video, "--video", suffix=".mp4")
 
     from armftc.gl import configure_gl
     configure_gl()  # before anything imports mujoco: MUJOCO_GL=egl unless the user chose
@@ -182,18 +187,91 @@ def _main(argv: list[str] | None) -> int:
     from armftc.recording import RerunLogger, effects_layout, make_blueprint
     from armftc.rendering import FrameRenderer
 
+    from armftc.outputs import Outputs
+
+    # Every file goes to a temporary name beside its target and is renamed over it only when
+    # the run has ended (tracked or diverged): a crash, a full disk or Ctrl-C leaves the
+    # existing recording, metrics and video as they were.
+    outputs = Outputs()
+    target = Path(args.save) if to_file else None
+    if to_file:
+        args.save = str(outputs.add(target))
     # rows are kept every --decimation control steps (memory bounded by the duration / N),
     # and the logger logs every kept row
     logger = RerunLogger(decimation=1, reference=reference, vehicle=vehicle)
     renderer = None
     if not args.no_render:
         renderer = FrameRenderer(vehicle=vehicle, rate=args.fps, width=args.width,
-                                 height=args.height, video_path=args.video,
+                                 height=args.height,
+                                 video_path=None if args.video is None else
+                                 outputs.add(args.video),
                                  required=args.render or bool(args.video),
                                  workers=args.workers, quality=args.quality)
     # Everything is validated: only now open the recording (bad input never touches a file).
-    rec = rr.script_setup(args, "armftc_helix", default_blueprint=make_blueprint(
-        telemetry=telemetry, has_video=renderer is not None, **effects_layout(plant, noise)))
+    try:
+        rec = rr.script_setup(args, "armftc_helix", default_blueprint=make_blueprint(
+            telemetry=telemetry, has_video=renderer is not None,
+            **effects_layout(plant, noise)))
+    except BaseException:
+        outputs.abort()
+        raise
+    run = SimpleNamespace(plant=plant, controller=controller, reference=reference,
+                          disturbance=disturbance, control_dt=control_dt, eta0=eta0,
+                          noise=noise, options=options, current_variation=(cur_tau, cur_sigma),
+                          vehicle=vehicle, logger=logger, renderer=renderer)
+    try:
+        return _fly(args, run, target, outputs, rec)
+    except BaseException:
+        _abandon(target, outputs, rec)
+        raise
+
+
+def _saves_to_file(args) -> bool:
+    """Whether the recording goes to the ``--save`` file (not to a viewer or stdout)."""
+    return bool(args.save) and not (args.serve or args.connect or args.stdout)
+
+
+def _abandon(target, outputs, rec) -> None:
+    """The run failed (Ctrl-C, an exception, a write that failed): the recording so far is
+    kept beside the target as ``<name>.partial.rrd``; nothing replaces an existing file."""
+    try:
+        close_recording(rec, target)
+    except Exception:  # noqa: BLE001 - the file is incomplete: do not keep it
+        outputs.abort()
+        return
+    kept = outputs.abort(keep={} if target is None else {target: _partial_name(target)})
+    for was, now in kept.items():
+        print(f"{_prog()}: the recording up to that moment is in {now}; {was} is untouched",
+              file=sys.stderr)
+
+
+def _partial_name(target: Path) -> Path:
+    return target.with_name(f"{target.stem}.partial{target.suffix or '.rrd'}")
+
+
+def _finish(args, target, outputs, rec) -> None:
+    """Flush the recording (a write that failed, e.g. a full disk, raises here), then rename
+    every output into place."""
+    close_recording(rec, target)
+    outputs.commit()
+    if target is not None:
+        args.save = str(target)
+
+
+def _fly(args, run, target, outputs, rec) -> int:
+    """Simulate into the opened recording, print the results, then put every output in
+    place (a diverged run's too: it is a result)."""
+    import rerun as rr
+
+    import armftc
+    from armftc.engine.warmup import compile_notice
+    from armftc.metrics import format_table
+    from armftc.outcome import classify
+    from armftc.progress import Progress
+
+    plant, controller, logger, renderer = run.plant, run.controller, run.logger, run.renderer
+    options, noise, vehicle = run.options, run.noise, run.vehicle
+    cur_tau, cur_sigma = run.current_variation
     observers = [logger] + ([renderer] if renderer is not None else [])
     if not args.quiet:
         observers.append(Progress())
@@ -209,27 +287,37 @@ def _main(argv: list[str] | None) -> int:
     print(f"helix: {args.controller} on the {args.plant} plant ({args.vehicle}), "
           f"{args.duration:g} s, dt = {args.dt:g} s, disturbance {args.disturbance}, "
           f"{', '.join(effects)}, model {vehicle.path}", flush=True)
+    compile_notice(controller)
+    interrupted, diverged = False, None
     try:
-        result = armftc.simulate(plant, controller, reference, args.duration,
-                                 disturbance=disturbance, control_dt=control_dt, eta0=eta0,
-                                 observers=observers, recording=rec,
+        result = armftc.simulate(plant, controller, run.reference, args.duration,
+                                 disturbance=run.disturbance, control_dt=run.control_dt,
+                                 eta0=run.eta0, observers=observers, recording=rec,
                                  decimation=args.decimation, window=WINDOW_ROWS,
                                  sensor_noise=noise)
     except armftc.SimulationDivergedError as exc:
-        print(f"{_prog()}: {exc}", file=sys.stderr)
+        diverged = exc
+    except OSError as exc:        # the recording's writer failed (a full disk): name the file
+        raise OSError(str(exc).replace("the recording", str(target), 1)) from None
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        if renderer is not None:
+            renderer.close()
+    if interrupted:
+        print(f"\n{_prog()}: interrupted at simulated t = {plant.t:.3f} s", file=sys.stderr)
+        _abandon(target, outputs, rec)
+        return 130
+    rr.script_teardown(args)
+    if diverged is not None:
+        # a diverged run is a result: its recording (up to the divergence, with the error)
+        # replaces the old one
+        _finish(args, target, outputs, rec)
+        print(f"{_prog()}: {diverged}", file=sys.stderr)
         if logger.outcome is not None:  # classified by the logger's on_end
             print(f"outcome: {logger.outcome.summary()}", flush=True)
         _print_replay(args)
         return 1
-    except KeyboardInterrupt:
-        print(f"\n{_prog()}: interrupted at simulated t = {plant.t:.3f} s; what ran so far "
-              "is in the recording", file=sys.stderr)
-        _print_replay(args)
-        return 130
-    finally:
-        if renderer is not None:
-            renderer.close()
-        rr.script_teardown(args)
 
     print(f"\n{_timing_line(result, renderer)}")
     if renderer is not None:
@@ -241,9 +329,13 @@ def _main(argv: list[str] | None) -> int:
     outcome = logger.outcome or classify(result)
     print(f"outcome: {outcome.summary()}")
     if args.metrics is not None:
-        args.metrics.write_text(json.dumps({**result.metrics, **outcome.as_dict()},
-                                           indent=2) + "\n")
+        outputs.add(args.metrics).write_text(
+            json.dumps({**result.metrics, **outcome.as_dict()}, indent=2) + "\n")
+    _finish(args, target, outputs, rec)
+    if args.metrics is not None:
         print(f"metrics written to {args.metrics}")
+    if args.video is not None and renderer is not None and renderer.available:
+        print(f"video written to {args.video}")
     _print_replay(args)
     return 0
 

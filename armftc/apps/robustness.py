@@ -12,14 +12,25 @@ parameters are drawn around it, many runs on all cores, one Parquet row per run.
 campaign that was interrupted: finished runs are kept and skipped.
 """
 
+
 from __future__ import annotations
 
 import argparse
 import json
 import sys
+import textwrap
 from pathlib import Path
 
-from armftc.cli import nonnegative_int, positive_float, positive_int, prog_name, run_main
+from armftc.cli import command_name, first_paragraph, nonnegative_int, positive_float, \
+    positive_int, prog_name, run_main
+
+#: the subcommands, with what each does (the first word of argv picks one; anything else is
+#: a campaign spec)
+COMMANDS = {
+    "replay": "Run one run of a campaign again, exactly, into a .rrd.",
+    "record": "Draw the flown paths of a campaign's runs in one .rrd.",
+    "summary": "Print the summary table of a campaign folder again.",
+}
 
 #: The campaign of ``armftc-robustness`` without a spec: three controllers on the numpy
 #: and the 6-DOF plants, 10 vehicles with +-20 % parameters, 20 s each (a few minutes).
@@ -35,7 +46,15 @@ DEFAULT_SPEC = {
 
 
 def _run_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog=_prog(), description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(
+        prog=_prog(), usage=f"{_prog()} [SPEC.toml] [options]\n       {_prog()} "
+                            f"{{{','.join(COMMANDS)}}} CAMPAIGN_FOLDER [options]",
+        description=textwrap.fill(first_paragraph(__doc__), 88),
+        epilog="commands:\n" + "\n".join(f"  {name:<8} {what}" for name, what in
+                                          COMMANDS.items())
+               + f"\n({_prog()} COMMAND --help for each)\n\nexamples:\n"
+               + __doc__.split("\n\n")[1],
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("spec", nargs="?", type=Path, default=None,
                    help="campaign spec (TOML; default: a small built-in campaign)")
     p.add_argument("--out", type=Path, default=None,
@@ -57,15 +76,16 @@ def _run_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    if argv and argv[0] == "replay":
-        return _replay(argv[1:])
-    if argv and argv[0] == "summary":
-        return _summary(argv[1:])
-    if argv and argv[0] == "record":
-        return _record(argv[1:])
+    commands = {"replay": _replay, "summary": _summary, "record": _record}
+    if argv and argv[0] in commands:
+        return commands[argv[0]](argv[1:])
+    if argv and _looks_like_a_command(argv[0]):
+        raise ValueError(f"unknown command {argv[0]!r}; expected one of "
+                         f"{', '.join(COMMANDS)}, or a campaign spec (.toml)")
     args = _run_parser().parse_args(argv)
 
     from armftc.campaign.spec import CampaignSpec, load_spec
+    from armftc.outputs import check_output_dir
 
     spec = CampaignSpec.from_dict(DEFAULT_SPEC) if args.spec is None else load_spec(args.spec)
     overrides = {k: v for k, v in (("draws", args.draws), ("duration", args.duration),
@@ -73,6 +93,7 @@ def main(argv: list[str] | None = None) -> int:
     if overrides:
         spec = spec.replace(**overrides)
     out = args.out if args.out is not None else Path(f"campaign-{spec.name}")
+    check_output_dir(out, "--out")
     if args.backend == "ray":
         try:
             import ray  # noqa: F401
@@ -81,10 +102,12 @@ def main(argv: list[str] | None = None) -> int:
 
     from armftc.campaign.execute import load_results, run_campaign
     from armftc.campaign.summary import summarize, summary_markdown
+    from armftc.engine.warmup import compile_notice
 
     bar = None if args.quiet else _Bar(spec.n_runs)
     print(f"campaign {spec.name!r}: {spec.n_runs} runs ({spec.n_points} grid points x "
           f"{spec.draws} draws), {spec.duration:g} s each, results in {out}", flush=True)
+    compile_notice()
     try:
         res = run_campaign(spec, out, workers=args.workers, chunk_runs=args.chunk_runs,
                            progress=None if bar is None else bar.update, backend=args.backend,
@@ -99,20 +122,43 @@ def main(argv: list[str] | None = None) -> int:
         bar.close()
     table = load_results(out)
     md = summary_markdown(summarize(table), title=f"campaign {spec.name}: {table.num_rows} runs")
-    (out / "summary.md").write_text(md + "\n")
     from armftc.campaign.plots import plot_all
-    from armftc.campaign.recording import write_campaign_recording
+    from armftc.campaign.recording import select_runs
+    from armftc.outputs import write_text
+    write_text(out / "summary.md", md + "\n")
     pictures = plot_all(table, out / "plots")
-    recording = write_campaign_recording(out, worst=None if table.num_rows <= 500 else 100)
+    recording = _write_recording(out, out / "campaign.rrd",
+                                 None if table.num_rows <= 500 else 100)
     rate = res.sim_s / res.wall_s if res.wall_s > 0 else float("nan")
     print(f"\n{res.ran} runs in {res.wall_s:.1f} s ({res.skipped} already done, "
           f"{res.retried} chunks retried): {rate:.1f} simulated seconds per wall second\n")
     print(md)
+    worst = int(table.column("run")[select_runs(table, worst=1)[0]].as_py())
+    again = command_name("armftc-robustness")
     print(f"\nresults: {out / 'results'} (Parquet, one row per run)\nsummary: {out / 'summary.md'}"
           f"\nplots:   {', '.join(str(p) for p in pictures)}"
           f"\nall runs' paths: rerun {recording}"
-          f"\nreplay a run: {_prog()} replay {out} --run N")
+          f"\nreplay the worst run: {again} replay {out} --run {worst}")
     return 0
+
+
+def _looks_like_a_command(word: str) -> bool:
+    """A first word that is no option, no path that exists and has no file suffix: a
+    mistyped subcommand (``replya``) rather than a spec."""
+    return not word.startswith("-") and not Path(word).exists() and "." not in word \
+        and "/" not in word
+
+
+def _write_recording(out: Path, target: Path, worst: int | None) -> Path:
+    """The campaign recording into ``target``, through a temporary file and a rename."""
+    from armftc.campaign.recording import write_campaign_recording
+    from armftc.outputs import replacing
+    with replacing(target) as tmp:
+        try:
+            write_campaign_recording(out, tmp, worst=worst)
+        except RuntimeError as exc:      # rerun's file writer failed (a full disk)
+            raise OSError(f"writing {target} failed: {exc}") from None
+    return target
 
 
 class _Bar:
@@ -132,9 +178,8 @@ class _Bar:
 
 
 def _summary(argv) -> int:
-    p = argparse.ArgumentParser(prog=f"{_prog()} summary",
-                                description="print the summary table of a campaign folder")
-    p.add_argument("out", type=Path)
+    p = argparse.ArgumentParser(prog=f"{_prog()} summary", description=COMMANDS["summary"])
+    p.add_argument("out", type=Path, help="the campaign folder")
     args = p.parse_args(argv)
     from armftc.campaign.execute import load_results, read_manifest
     from armftc.campaign.summary import summarize, summary_markdown
@@ -145,22 +190,29 @@ def _summary(argv) -> int:
 
 
 def _record(argv) -> int:
-    p = argparse.ArgumentParser(prog=f"{_prog()} record",
-                                description="the flown paths of a campaign's runs in one .rrd")
+    p = argparse.ArgumentParser(
+        prog=f"{_prog()} record", description=COMMANDS["record"] + " All of them go into the "
+        "campaign's own campaign.rrd, the N worst (--worst N) into a file of their own.")
     p.add_argument("out", type=Path, help="the campaign folder")
     p.add_argument("--worst", type=positive_int, default=None,
                    help="only the N runs with the largest tail error (default: all)")
-    p.add_argument("--save", type=Path, default=None, help="default: <out>/campaign.rrd")
+    p.add_argument("--save", type=Path, default=None,
+                   help="default: <out>/campaign.rrd for all runs, <out>/campaign-worstN.rrd "
+                        "with --worst N (the campaign's own recording is left alone)")
     args = p.parse_args(argv)
-    from armftc.campaign.recording import write_campaign_recording
-    path = write_campaign_recording(args.out, args.save, worst=args.worst)
+    from armftc.campaign.execute import load_results, read_manifest
+    from armftc.outputs import check_output_file
+    read_manifest(args.out)          # a campaign folder, or one line saying it is not
+    load_results(args.out)
+    name = "campaign.rrd" if args.worst is None else f"campaign-worst{args.worst}.rrd"
+    save = check_output_file(args.save if args.save is not None else args.out / name, "--save")
+    path = _write_recording(args.out, save, args.worst)
     print(f"recording: {path}\n  replay:   rerun {path}")
     return 0
 
 
 def _replay(argv) -> int:
-    p = argparse.ArgumentParser(prog=f"{_prog()} replay",
-                                description="run one run of a campaign again, into a .rrd")
+    p = argparse.ArgumentParser(prog=f"{_prog()} replay", description=COMMANDS["replay"])
     p.add_argument("out", type=Path, help="the campaign folder")
     p.add_argument("--run", type=nonnegative_int, required=True, help="run index")
     p.add_argument("--save", type=Path, default=None,
@@ -180,9 +232,14 @@ def _replay(argv) -> int:
     from armftc.recording import RerunLogger, effects_layout, make_blueprint, open_recording
     from armftc.runner import controller_telemetry
 
+    from armftc.outputs import check_output_file, close_recording, replacing
+
     spec = CampaignSpec.from_dict(read_manifest(args.out)["spec"])
+    if args.run >= spec.n_runs:
+        raise ValueError(f"--run: the campaign has runs 0 to {spec.n_runs - 1}, got {args.run}")
+    save = check_output_file(args.save if args.save is not None
+                             else args.out / f"run{args.run}.rrd", "--save")
     setup = build_run(spec, args.run)
-    save = args.save if args.save is not None else args.out / f"run{args.run}.rrd"
     vehicle = setup.vehicle if setup.vehicle is not None else armftc.Vehicle.load(
         params=setup.drawn.params)
     keep = KeepResult()
@@ -191,19 +248,23 @@ def _replay(argv) -> int:
     if args.render:
         from armftc.rendering import FrameRenderer
         observers.append(FrameRenderer(vehicle=vehicle, required=True))
-    rec = open_recording(save, blueprint=make_blueprint(
-        telemetry=controller_telemetry(setup.controller), has_video=args.render,
-        **effects_layout(setup.plant)))
     error = None
-    try:
-        result = armftc.simulate(setup.plant, setup.controller, setup.reference, spec.duration,
-                                 disturbance=setup.disturbance, control_dt=spec.control_dt,
-                                 eta0=setup.eta0, observers=observers, recording=rec,
-                                 reach_threshold=spec.reach_threshold)
-    except Exception as exc:  # noqa: BLE001 - the run's own failure, reported below
-        error, result = exc, keep.result
-    finally:
-        rec.disconnect()
+    # the recording goes to a temporary file, renamed over --save when the run has ended (a
+    # run that fails is a result too); Ctrl-C or a crash leaves an existing file as it was
+    with replacing(save) as tmp:
+        rec = open_recording(tmp, blueprint=make_blueprint(
+            telemetry=controller_telemetry(setup.controller), has_video=args.render,
+            **effects_layout(setup.plant)))
+        try:
+            result = armftc.simulate(setup.plant, setup.controller, setup.reference,
+                                     spec.duration, disturbance=setup.disturbance,
+                                     control_dt=spec.control_dt, eta0=setup.eta0,
+                                     observers=observers, recording=rec,
+                                     reach_threshold=spec.reach_threshold)
+        except Exception as exc:  # noqa: BLE001 - the run's own failure, reported below
+            error, result = exc, keep.result
+        finally:
+            close_recording(rec, save)
     outcome = classify(result, error, spec.thresholds())
     print(f"run {args.run}: {json.dumps(setup.run.factors)}, draw {setup.run.draw}")
     print(outcome.summary())

@@ -168,14 +168,18 @@ def plot_stability_map(table, path: str | Path, x: str, y: str) -> Path:
 
 
 def plot_all(table, folder: str | Path) -> list[Path]:
-    """Every picture that fits ``table``'s factors, into ``folder`` (created)."""
+    """Every picture that fits ``table``'s factors, into ``folder`` (created), each through a
+    temporary file renamed into place when all are drawn."""
+    from armftc.outputs import Outputs
+
     folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = [plot_tail_errors(table, folder / "tail_errors.png")]
-    swept = swept_factors(table)
-    if "factor_uncertainty_level" in swept:
-        paths.append(plot_outcome_vs_level(table, folder / "outcome_vs_level.png"))
-    maps = [c for c in swept if c != "factor_uncertainty_level"]
-    if len(maps) >= 2:
-        paths.append(plot_stability_map(table, folder / "stability_map.png", maps[0], maps[1]))
-    return paths
+    folder.mkdir(exist_ok=True)
+    with Outputs() as out:
+        plot_tail_errors(table, out.add(folder / "tail_errors.png"))
+        swept = swept_factors(table)
+        if "factor_uncertainty_level" in swept:
+            plot_outcome_vs_level(table, out.add(folder / "outcome_vs_level.png"))
+        maps = [c for c in swept if c != "factor_uncertainty_level"]
+        if len(maps) >= 2:
+            plot_stability_map(table, out.add(folder / "stability_map.png"), maps[0], maps[1])
+    return out.written

@@ -322,6 +322,10 @@ def load_spec(path: str | Path) -> CampaignSpec:
     """Read a TOML campaign spec; ValueError (one line) for a missing or malformed file or a
     bad spec."""
     p = Path(path)
+    if p.is_dir():
+        hint = (f"; to summarize that campaign: armftc-robustness summary {p}"
+                if (p / "manifest.json").is_file() else "")
+        raise ValueError(f"campaign spec {str(p)!r} is a folder; expected a TOML file{hint}")
     if not p.is_file():
         raise ValueError(f"campaign spec {str(p)!r}: no such file")
     try:
