@@ -468,3 +468,17 @@ def test_default_outputs_are_ignored_by_git():
     r = subprocess.run(["git", "check-ignore", *paths], cwd=ROOT, capture_output=True,
                        text=True)
     assert sorted(r.stdout.split()) == sorted(paths)
+
+
+@pytest.mark.slow
+def test_warmup_leaves_both_laws_loops_cached():
+    """``armftc-warmup`` runs every built-in law on every plant, so both cached loops hold
+    code for this CPU afterwards (quick when the suite has compiled them already)."""
+    from armftc.engine import loop as L
+    from armftc.engine.warmup import is_cached
+
+    r = subprocess.run([sys.executable, "-m", "armftc.engine.warmup", "--quiet"], cwd=ROOT,
+                       capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr
+    assert "the engine is compiled and cached" in r.stdout
+    assert is_cached(L.closed_loop_armftc) is True and is_cached(L.closed_loop_rise) is True

@@ -125,8 +125,6 @@ def main(argv: list[str] | None = None) -> int:
 
 def _main(argv: list[str] | None) -> int:
     args = build_parser().parse_args(argv)
-    if args.no_render and (args.render or args.video):
-        raise ValueError("--no-render contradicts --render/--video")
     # Every output is checked before anything runs (armftc.outputs): one line, exit 2.
     from armftc.outputs import check_output_file
     to_file = _saves_to_file(args)
@@ -136,6 +134,8 @@ def _main(argv: list[str] | None) -> int:
         check_output_file(args.metrics, "--metrics")
     if args.video is not None:
         check_output_file(args.video, "--video", suffix=".mp4")
+    if args.no_render and (args.render or args.video):
+        raise ValueError("--no-render contradicts --render/--video")
 
     from armftc.gl import configure_gl
     configure_gl()  # before anything imports mujoco: MUJOCO_GL=egl unless the user chose
@@ -389,7 +389,8 @@ def cli() -> None:
 def _print_replay(args) -> None:
     if args.save and not (args.serve or args.connect or args.stdout):
         print(f"\nrecording: {args.save}\n  replay:   rerun {args.save}\n"
-              f"  no display? rerun --web-viewer {args.save}   (then open the printed URL)")
+              f"  no display? rerun --serve-web --bind 127.0.0.1 {args.save}   (then open the "
+              "printed URL; over ssh, forward ports 9090 and 9876)")
 
 
 if __name__ == "__main__":
