@@ -77,8 +77,15 @@ def read_only(tmp_path):
         return
     prefix = _mount_prefix(ro, "ro")
     if prefix is None:
-        pytest.skip("running as root without mount namespaces: no read-only folder to test")
+        _skip("running as root without mount namespaces: no read-only folder to test")
     yield ro, prefix
+
+
+def _skip(reason: str) -> None:
+    """Skip, except in CI (ARMFTC_REQUIRE_NAMESPACES=1), where the machine allows it."""
+    if os.environ.get("ARMFTC_REQUIRE_NAMESPACES") == "1":
+        pytest.fail(f"ARMFTC_REQUIRE_NAMESPACES=1 but {reason}")
+    pytest.skip(reason)
 
 
 @pytest.fixture(scope="module")
@@ -229,7 +236,7 @@ def test_a_full_disk_while_recording_leaves_the_old_recording(tmp_path):
     disk.mkdir()
     prefix = _mount_prefix(disk, "size=256k") if os.geteuid() == 0 else None
     if prefix is None:
-        pytest.skip("needs root and mount namespaces for a small tmpfs")
+        _skip("needs root and mount namespaces for a small tmpfs")
     old = os.urandom(50_000)
     (tmp_path / "old.rrd").write_bytes(old)
     # inside the namespace: put the old recording on the small disk, run, report what is left
