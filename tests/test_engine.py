@@ -120,21 +120,28 @@ def _max_diff(a, b, n):
                for f in ("eta", "eta_dot", "nu", "quat", "tau_cmd", "tau_applied"))
 
 
+#: Below this, a difference between the two implementations is round-off whatever the loop
+#: does with it: about 2000 ulps of the largest signal compared (the 300 N command, whose ulp
+#: is 5.7e-14 N), the order of 60000 steps of differing sums that a contracting loop (the
+#: known-parameter law) damps as fast as they come, so that the 1-ulp probe of _roundoff_bar
+#: sees less than the steps leave (mujoco-4dof known, mujoco 4.0.1: 1.7e-11 apart against
+#: 7.8e-13 from one ulp of the initial pose). A bug moves a trajectory by 1e-6 or more.
+ROUNDOFF_FLOOR = 1e-10
+
+
 def _roundoff_bar(plant, controller, duration, new):
     """How far apart two correct implementations of the same loop may be: 10 times how far
     this loop carries a change of the last bit of the initial pose (y = 1 + 2^-52, or
-    x = 1e-16), measured here, in this build.
+    x = 1e-16), measured here, in this build, and never less than ROUNDOFF_FLOOR.
 
     The engine and the previous implementation compute the same sums in different orders
     (numpy's BLAS and SIMD powers against the kernels' loops; MuJoCo's Python bindings against
     its C API), so they differ by a few units of round-off at every step, and the closed loop
     carries each such difference as it carries a difference in the initial state. How much
     it amplifies them depends on the trajectory and on MuJoCo's own operation order, which
-    changes between releases: measured over 60 s, the engine against the previous code and
-    the 1-ulp runs against each other are within a factor 2 of each other on every plant and
-    controller (mujoco-4dof ARM-FTC: 1.40e-9 apart with mujoco 4.1.0, 1.01e-9 from one ulp of
-    y; 3e-12 to 3e-11 elsewhere). A fixed bar (1e-9 before) fails on a new MuJoCo for no bug;
-    a bug (a wrong sign, weight or term) moves the trajectory by orders of magnitude more."""
+    changes between releases: mujoco-4dof ARM-FTC is 1.40e-9 from the previous code over 60 s
+    with mujoco 4.1.0, where one ulp of y moves it 1.01e-9 (3e-12 to 3e-11 elsewhere, and
+    with 4.0.1). A fixed bar (1e-9 before) failed on the new MuJoCo for no bug."""
     eta0 = np.array([0.0, 1.0, 0.0, 0.0])
     n = int(round(duration * 1000))
     sens = 0.0
@@ -142,7 +149,7 @@ def _roundoff_bar(plant, controller, duration, new):
         e = eta0.copy()
         e[i] = bumped
         sens = max(sens, _max_diff(new, _run(plant, controller, duration, eta0=e), n))
-    return 10.0 * sens
+    return max(10.0 * sens, ROUNDOFF_FLOOR)
 
 
 @pytest.mark.parametrize("plant", PLANTS)
@@ -150,9 +157,9 @@ def _roundoff_bar(plant, controller, duration, new):
 def test_engine_reproduces_the_previous_implementation(plant, controller):
     """5 s of every plant and controller against the numpy implementation the engine
     replaced (tests/previous), within the loop's own round-off sensitivity (_roundoff_bar;
-    measured at most 3e-12 apart), and never further than 1e-9."""
+    measured at most 3.6e-12 apart, against bars of 1e-10)."""
     new, old = _run(plant, controller, 5.0), _previous(plant, controller, 5.0)
-    assert _max_diff(new, old, 5000) <= min(1e-9, _roundoff_bar(plant, controller, 5.0, new))
+    assert _max_diff(new, old, 5000) <= _roundoff_bar(plant, controller, 5.0, new)
     for k in ("rms_error", "max_abs_error", "control_effort"):
         np.testing.assert_allclose(new.metrics[k], old.metrics[k], rtol=1e-9, atol=1e-12)
 

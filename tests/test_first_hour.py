@@ -206,6 +206,7 @@ def test_abort_keeps_a_partial_file_under_another_name(tmp_path):
     ("--save", "RO/h.rrd", "cannot write in folder"),
     ("--save", "missing/h.rrd", "does not exist"),
     ("--video", "/proc/v.mp4", "cannot write in folder '/proc'"),
+    ("--metrics", "helix.rrd", "--save and --metrics name the same file"),
 ])
 def test_helix_checks_every_output_before_it_runs(tmp_path, read_only, option, where,
                                                   needle):

@@ -136,6 +136,13 @@ def _main(argv: list[str] | None) -> int:
         check_output_file(args.video, "--video", suffix=".mp4")
     if args.no_render and (args.render or args.video):
         raise ValueError("--no-render contradicts --render/--video")
+    named = [(flag, Path(p).resolve()) for flag, p in
+             (("--save", args.save if to_file else None), ("--metrics", args.metrics),
+              ("--video", args.video)) if p is not None]
+    for i, (flag, path) in enumerate(named):
+        for other, path2 in named[i + 1:]:
+            if path == path2:
+                raise ValueError(f"{flag} and {other} name the same file {str(path)!r}")
 
     from armftc.gl import configure_gl
     configure_gl()  # before anything imports mujoco: MUJOCO_GL=egl unless the user chose
