@@ -1,15 +1,29 @@
-"""A sampled mutation test of the compiled kernels, which mutmut cannot mutate (it skips
+"""Mutation testing of the compiled kernels, per function: mutmut cannot mutate them (it skips
 decorated functions, and its trampolines could not run inside numba code).
 
-    python tools/sample_kernel_mutants.py [--n 60] [--seed 0] [--workers 2]
-                                          [--file armftc/engine/kernels.py]
+    python tools/sample_kernel_mutants.py                     # 10 sites per function, all 4 files
+    python tools/sample_kernel_mutants.py --all               # every site
+    python tools/sample_kernel_mutants.py --part 1/4          # a quarter of the list (resumable)
+    python tools/sample_kernel_mutants.py --report            # scores per function, from the journal
+    python tools/sample_kernel_mutants.py --list              # the sites, nothing run
+    python tools/sample_kernel_mutants.py --files armftc/engine/effects.py --sites 12,40
 
-Lists the mutation sites of the file's functions (an arithmetic operator swapped, a
-comparison turned round, a number changed, a negation dropped), draws ``--n`` of them with
-``--seed``, and for each one writes the mutated file into a copy of the repository, lets
-numba compile it afresh with bounds checking and runs the fast test selection
-(``-m "not slow" -x``) there. A mutant is killed when a test fails (or the run times out). Prints each survivor's line
-and exits 1 if any survived. It takes about a minute per mutant and worker.
+Lists the mutation sites of every function in the kernel files (an arithmetic operator
+swapped, a comparison turned round, a number changed, a negation dropped), each one named by
+its file, its function and the expression it changes. By default it takes ``--per-function``
+of them from each function (all of a function that has fewer), drawn with ``--seed``: a
+sample stratified by function, so that every kernel gets a score. For each mutant it writes
+the mutated file into a copy of the repository, lets numba compile it afresh with bounds
+checking and runs the fast test selection (``-m "not slow" -x``) there; a mutant is killed
+when a test fails or the run times out.
+
+Every result is appended to a journal (``--journal``, one JSON line per mutant, keyed by the
+file's content hash and the site), and a site already in the journal for the same file
+content is not run again: an interrupted or partial run (``--part I/N``) is resumed by the
+same command, and parts run on different days add up. ``--report`` prints the score of each
+function and every survivor, and exits 1 if a survivor is not explained in
+docs/mutation-equivalents.md (a line that starts with ``- `` and the survivor's name in
+backquotes). About a minute per mutant and worker on the 2-core reference machine.
 """
 
 from __future__ import annotations
@@ -17,50 +31,71 @@ from __future__ import annotations
 import argparse
 import ast
 import copy
+import hashlib
+import json
 import os
 import random
 import shutil
 import subprocess
 import sys
 import tempfile
+import threading
+import time
+from collections import defaultdict
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+FILES = ("armftc/engine/kernels.py", "armftc/engine/loop.py", "armftc/engine/effects.py",
+         "armftc/engine/allocation.py")
+EQUIVALENTS = ROOT / "docs" / "mutation-equivalents.md"
 _SWAP = {ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult,
          ast.Pow: ast.Mult, ast.Mod: ast.Mult}
 _CMP = {ast.Lt: ast.GtE, ast.LtE: ast.Gt, ast.Gt: ast.LtE, ast.GtE: ast.Lt, ast.Eq: ast.NotEq,
         ast.NotEq: ast.Eq}
 
 
-def _sites(tree: ast.Module) -> list[tuple[int, str]]:
-    """(index, description) of every mutation site inside a function body."""
+def _kind(node) -> str | None:
+    if isinstance(node, ast.BinOp) and type(node.op) in _SWAP:
+        return "binop"
+    if isinstance(node, ast.AugAssign) and type(node.op) in _SWAP:
+        return "augassign"
+    if isinstance(node, ast.Compare) and type(node.ops[0]) in _CMP:
+        return "compare"
+    if isinstance(node, ast.Constant) and type(node.value) in (int, float) \
+            and not isinstance(node.value, bool):
+        return "constant"
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+        return "negation"
+    return None
+
+
+def _sites(tree: ast.Module) -> list[tuple[ast.AST, str, str]]:
+    """(node, kind, function) of every mutation site inside a function body, in source
+    order; a site belongs to its innermost function. The numbering is the same for the same
+    source, so a site is named by its index."""
     out = []
-    for fn in ast.walk(tree):
-        if not isinstance(fn, ast.FunctionDef):
-            continue
-        for node in ast.walk(fn):
-            if getattr(node, "lineno", None) is None or node is fn:
+
+    def visit(node, fn):
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                visit(child, child.name if fn is None else f"{fn}.{child.name}")
                 continue
-            if isinstance(node, ast.BinOp) and type(node.op) in _SWAP:
-                out.append((node, "binop"))
-            elif isinstance(node, ast.AugAssign) and type(node.op) in _SWAP:
-                out.append((node, "augassign"))
-            elif isinstance(node, ast.Compare) and type(node.ops[0]) in _CMP:
-                out.append((node, "compare"))
-            elif isinstance(node, ast.Constant) and type(node.value) in (int, float) \
-                    and not isinstance(node.value, bool):
-                out.append((node, "constant"))
-            elif isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
-                out.append((node, "negation"))
+            if fn is not None and getattr(child, "lineno", None) is not None:
+                kind = _kind(child)
+                if kind is not None:
+                    out.append((child, kind, fn))
+            visit(child, fn)
+
+    visit(tree, None)
     return out
 
 
 def _mutate(tree: ast.Module, k: int) -> tuple[str, str]:
-    """The source with site k mutated, and a one-line description."""
+    """The source with site k mutated, and what changed (``a + b`` binop Add -> Sub)."""
     tree = copy.deepcopy(tree)
-    node, kind = _sites(tree)[k]
-    line = node.lineno
+    node, kind, _ = _sites(tree)[k]
+    before = ast.unparse(node)
     if kind in ("binop", "augassign"):
         old = type(node.op)
         node.op = _SWAP[old]()
@@ -76,7 +111,14 @@ def _mutate(tree: ast.Module, k: int) -> tuple[str, str]:
     else:
         what = "drop unary minus"
         node.op = ast.UAdd()
-    return ast.unparse(tree), f"line {line}: {kind} {what}"
+    if len(before) > 60:
+        before = before[:57] + "..."
+    return ast.unparse(tree), f"`{before}` {kind} {what}"
+
+
+def site_name(rel: str, fn: str, what: str) -> str:
+    """The name of a mutant in reports and in docs/mutation-equivalents.md."""
+    return f"{Path(rel).name}:{fn}: {what}"
 
 
 def _copy_repo(dest: Path) -> None:
@@ -89,40 +131,172 @@ def _copy_repo(dest: Path) -> None:
             shutil.copy2(src, dest / name)
 
 
+class Journal:
+    """Results, one JSON object a line: file, sha (of the unmutated file), site, function,
+    what, killed, how, seconds."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        self.lock = threading.Lock()
+
+    def read(self) -> list[dict]:
+        if not self.path.is_file():
+            return []
+        out = []
+        for line in self.path.read_text().splitlines():
+            try:
+                out.append(json.loads(line))
+            except json.JSONDecodeError:     # a line cut by a kill: run that site again
+                continue
+        return out
+
+    def append(self, entry: dict) -> None:
+        with self.lock:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            with open(self.path, "a") as f:
+                f.write(json.dumps(entry) + "\n")
+                f.flush()
+                os.fsync(f.fileno())
+
+
+def _plan(files, per_function: int | None, seed: int, only: list[int] | None):
+    """[(rel, sha, tree, site, function)] to test: every site (per_function None), or a
+    stratified sample of each function's sites."""
+    plan = []
+    for rel in files:
+        text = (ROOT / rel).read_text()
+        sha = hashlib.sha256(text.encode()).hexdigest()[:16]
+        tree = ast.parse(text)
+        sites = _sites(tree)
+        if only is not None:
+            chosen = only
+        elif per_function is None:
+            chosen = list(range(len(sites)))
+        else:
+            by_fn = defaultdict(list)
+            for k, (_, _, fn) in enumerate(sites):
+                by_fn[fn].append(k)
+            rng = random.Random(f"{seed}:{rel}")
+            chosen = sorted(k for fn in sorted(by_fn) for k in
+                            (by_fn[fn] if len(by_fn[fn]) <= per_function
+                             else rng.sample(by_fn[fn], per_function)))
+        plan += [(rel, sha, tree, k, sites[k][2]) for k in chosen]
+    return plan
+
+
+def _explained() -> set[str]:
+    names = set()
+    if EQUIVALENTS.is_file():
+        for line in EQUIVALENTS.read_text().splitlines():
+            if line.startswith("- `") and "`" in line[3:]:
+                names.add(line[3:line.index("`", 3)].strip())
+            if line.startswith("- ``") and "``" in line[4:]:
+                names.add(line[4:line.index("``", 4)].strip())
+    return names
+
+
+def report(journal: Journal, files) -> int:
+    """Per-function scores from the journal (latest content of each file only)."""
+    shas = {rel: hashlib.sha256((ROOT / rel).read_text().encode()).hexdigest()[:16]
+            for rel in files}
+    entries = {}
+    for e in journal.read():
+        if shas.get(e["file"]) == e["sha"]:
+            entries[(e["file"], e["site"])] = e
+    explained = _explained()
+    unexplained = []
+    print(f"{'function':<44} {'sites':>5} {'run':>4} {'killed':>6} {'equiv':>5} "
+          f"{'alive':>5} {'score':>6}")
+    for rel in files:
+        sites = _sites(ast.parse((ROOT / rel).read_text()))
+        n_by_fn = defaultdict(int)
+        for _, _, fn in sites:
+            n_by_fn[fn] += 1
+        stats = defaultdict(lambda: [0, 0, 0, 0])     # run, killed, equivalent, alive
+        for (f, _), e in entries.items():
+            if f != rel:
+                continue
+            s = stats[e["function"]]
+            s[0] += 1
+            if e["killed"]:
+                s[1] += 1
+            elif site_name(rel, e["function"], e["what"]) in explained:
+                s[2] += 1
+            else:
+                s[3] += 1
+                unexplained.append(site_name(rel, e["function"], e["what"]))
+        tot = [0, 0, 0, 0]
+        for fn in sorted(n_by_fn):
+            s = stats.get(fn, [0, 0, 0, 0])
+            tot = [a + b for a, b in zip(tot, s)]
+            score = f"{100 * (s[1] + s[2]) / s[0]:5.1f}%" if s[0] else "     -"
+            print(f"{Path(rel).name + ':' + fn:<44} {n_by_fn[fn]:>5} {s[0]:>4} {s[1]:>6} "
+                  f"{s[2]:>5} {s[3]:>5} {score:>6}")
+        score = f"{100 * (tot[1] + tot[2]) / tot[0]:5.1f}%" if tot[0] else "     -"
+        print(f"{Path(rel).name + ' (all)':<44} {len(sites):>5} {tot[0]:>4} {tot[1]:>6} "
+              f"{tot[2]:>5} {tot[3]:>5} {score:>6}\n")
+    for name in unexplained:
+        print(f"  survived, not explained: {name}")
+    return 1 if unexplained else 0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
-    ap.add_argument("--n", type=int, default=60)
+    ap.add_argument("--files", nargs="+", default=list(FILES))
+    ap.add_argument("--file", default=None, help="one file (the same as --files FILE)")
+    ap.add_argument("--per-function", type=int, default=10,
+                    help="sites drawn from each function (default 10; all where fewer)")
+    ap.add_argument("--all", action="store_true", help="every site of every function")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--file", default="armftc/engine/kernels.py")
-    ap.add_argument("--timeout", type=float, default=600.0)
     ap.add_argument("--sites", default=None,
-                    help="comma-separated site numbers to test instead of a sample")
+                    help="comma-separated site numbers of the one file to test")
+    ap.add_argument("--part", default=None, metavar="I/N",
+                    help="run only the I-th of N equal parts of the list")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--timeout", type=float, default=600.0)
+    ap.add_argument("--journal", type=Path, default=ROOT / "tools" / "kernel_mutants.jsonl",
+                    help="results so far (committed, so that a later session goes on)")
+    ap.add_argument("--list", action="store_true", help="print the plan; run nothing")
+    ap.add_argument("--report", action="store_true", help="scores from the journal; run nothing")
     args = ap.parse_args()
-    rel = Path(args.file)
-    tree = ast.parse((ROOT / rel).read_text())
-    sites = _sites(tree)
+    files = [args.file] if args.file else args.files
+    journal = Journal(args.journal)
+    if args.report:
+        return report(journal, files)
+    only = None
     if args.sites:
-        picks = sorted(int(v) for v in args.sites.split(","))
-    else:
-        picks = sorted(random.Random(args.seed).sample(range(len(sites)),
-                                                       min(args.n, len(sites))))
-    print(f"{rel}: {len(sites)} mutation sites, testing {len(picks)} (seed {args.seed})",
-          flush=True)
+        if len(files) != 1:
+            raise SystemExit("--sites needs a single --file")
+        only = sorted(int(v) for v in args.sites.split(","))
+    plan = _plan(files, None if args.all else args.per_function, args.seed, only)
+    if args.part:
+        i, n = (int(v) for v in args.part.split("/"))
+        if not 1 <= i <= n:
+            raise SystemExit(f"--part: expected I/N with 1 <= I <= N, got {args.part}")
+        plan = plan[i - 1::n]
+    done = {(e["file"], e["sha"], e["site"]) for e in journal.read()}
+    todo = [p for p in plan if (p[0], p[1], p[3]) not in done]
+    print(f"{len(plan)} mutants planned in {len(files)} files, {len(plan) - len(todo)} already "
+          f"in {args.journal}, {len(todo)} to run", flush=True)
+    if args.list:
+        for rel, _, tree, k, fn in plan:
+            print(f"  {rel}:{k:<4} {site_name(rel, fn, _mutate(tree, k)[1])}")
+        return 0
+
     base = Path(tempfile.mkdtemp(prefix="kernel-mutants-"))
-    slots = []
+    free = []
     for w in range(args.workers):
         d = base / f"w{w}"
         d.mkdir()
         _copy_repo(d)
-        slots.append(d)
-    free = list(slots)
-    import threading
+        free.append(d)
     lock = threading.Lock()
 
-    def run(k: int):
+    def run(item):
+        rel, sha, tree, k, fn = item
         with lock:
             d = free.pop()
+        t0 = time.perf_counter()
         try:
             src, what = _mutate(tree, k)
             (d / rel).write_text(src)
@@ -132,31 +306,32 @@ def main() -> int:
                        NUMBA_BOUNDSCHECK="1")
             shutil.rmtree(d / ".numba", ignore_errors=True)
             try:
-                r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-m", "not slow",
-                                    "-p", "no:cacheprovider"], cwd=d, env=env,
+                r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-m",
+                                    "not slow", "-p", "no:cacheprovider"], cwd=d, env=env,
                                    capture_output=True, text=True, timeout=args.timeout)
                 killed = r.returncode != 0
                 how = "tests failed" if killed else "survived"
             except subprocess.TimeoutExpired:
                 killed, how = True, "timed out"
             (d / rel).write_text((ROOT / rel).read_text())
-            return k, what, killed, how
+            entry = {"file": rel, "sha": sha, "site": k, "function": fn, "what": what,
+                     "killed": killed, "how": how,
+                     "seconds": round(time.perf_counter() - t0, 1)}
+            journal.append(entry)
+            return entry
         finally:
             with lock:
                 free.append(d)
 
-    survivors, killed_n = [], 0
-    with ThreadPoolExecutor(args.workers) as pool:
-        for k, what, killed, how in pool.map(run, picks):
-            killed_n += killed
-            print(f"  mutant {k:4d} {what:<40} {how}", flush=True)
-            if not killed:
-                survivors.append(what)
-    shutil.rmtree(base, ignore_errors=True)
-    print(f"\n{killed_n} of {len(picks)} killed ({100 * killed_n / len(picks):.1f} %)")
-    for s in survivors:
-        print(f"  survived: {s}")
-    return 1 if survivors else 0
+    try:
+        with ThreadPoolExecutor(args.workers) as pool:
+            for e in pool.map(run, todo):
+                print(f"  {e['file']}:{e['site']:<4} {site_name(e['file'], e['function'], e['what'])}"
+                      f"  {e['how']} ({e['seconds']:.0f} s)", flush=True)
+    finally:
+        shutil.rmtree(base, ignore_errors=True)
+    print()
+    return report(journal, files)
 
 
 if __name__ == "__main__":
