@@ -128,16 +128,21 @@ def test_malformed_model_raises_value_error_naming_the_file(tmp_path):
 
 
 def test_malformed_model_error_carries_mujocos_reason(tmp_path):
-    """The one-line error is the first line of MuJoCo's own report, not a generic text."""
+    """The one-line error is MuJoCo's own report, every line of it joined (its first line
+    alone, "XML parse error 14:", says nothing), not a generic text."""
     bad = tmp_path / "broken.xml"
     bad.write_text("<mujoco><worldbody><body name='auv'></worldbody></mujoco>")
     try:
         mujoco.MjModel.from_xml_path(str(bad))
     except ValueError as exc:
-        reason = str(exc).strip().splitlines()[0]
+        lines = [ln.strip() for ln in str(exc).strip().splitlines() if ln.strip()]
     with pytest.raises(ValueError) as info:
         MujocoPlant(model_path=bad)
-    assert str(info.value) == f"could not load MJCF model {bad.resolve()}: {reason}"
+    msg = str(info.value)
+    assert msg.startswith(f"could not load MJCF model {bad.resolve()}: {lines[0]}")
+    assert "\n" not in msg and len(lines) > 1
+    for line in lines[1:]:          # the cause and the line number are kept
+        assert line.replace("Error=", "") in msg
 
 
 # The vehicle body with the right joints, plus one more moving body elsewhere (nv grows).

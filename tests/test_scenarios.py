@@ -16,9 +16,18 @@ KEYS = {"plant", "controller", "duration_s", "dt_s", "rms_error", "rms_error_tai
         "realtime_factor"}
 
 
+def _default_sigint():
+    """In the child: SIGINT as a terminal delivers it. A background job of a non-interactive
+    shell starts with SIGINT ignored, and Python then installs no KeyboardInterrupt handler,
+    so a test run from one would see no Ctrl-C at all."""
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _helix(tmp_path, *args):
     return subprocess.run([sys.executable, str(HELIX), *args], cwd=tmp_path,
-                          capture_output=True, text=True, timeout=300)
+                          capture_output=True, text=True, timeout=300,
+                          preexec_fn=_default_sigint)
 
 
 def test_short_run_writes_metrics_and_recording(tmp_path):
