@@ -1,0 +1,343 @@
+"""Holes in the suite that ``mutmut run`` found (issue 18): behaviour no other fast test
+checked. Each test asserts what the code is documented to do (an analytic value, an
+invariant, the error a bad input gets and its message), not the current output.
+
+Mutants argued equivalent instead are in docs/mutation-equivalents.md.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from armftc.actuators import Thrusters
+from armftc.environment import (DEFAULT_SENSOR_SIGMA, parse_current, parse_sensor_noise)
+from armftc.hydrodynamics import Hydrodynamics
+from armftc.params import AUVParams
+from armftc.plants.base import Plant
+from armftc.scenario import PlantOptions, make_vehicle_plant
+from armftc.vehicle import Vehicle
+
+BLUE = "bluerov2-heavy"
+
+
+@pytest.fixture(scope="module")
+def thrusters():
+    return Thrusters.from_vehicle(Vehicle.preset(BLUE))
+
+
+# ----------------------------------------------------------------------------- environment
+def test_parse_current_names_the_default_option_and_ignores_blanks():
+    """The error names the flag the user typed (``--current`` unless told otherwise);
+    spaces anywhere and empty items (a trailing comma) are ignored; the 5 m/s bound is
+    inclusive."""
+    with pytest.raises(ValueError, match=r"^--current: expected three"):
+        parse_current("1,2")
+    with pytest.raises(ValueError, match=r"^--drift: expected three"):
+        parse_current("1,2", option="--drift")
+    assert parse_current("0.1,0,0,") == (0.1, 0.0, 0.0)
+    assert parse_current("0.1,,0,0") == (0.1, 0.0, 0.0)
+    assert parse_current("- 0.1, , 0 , 0") == (-0.1, 0.0, 0.0)
+    assert parse_current("3,4,0") == (3.0, 4.0, 0.0)          # |v| = 5 m/s exactly
+
+
+def test_parse_sensor_noise_splits_at_the_first_equals_and_accepts_zero_sigma():
+    """"x=1=2": the name is x and its value "1=2" is no number (not a name "x=1"); a zero
+    standard deviation switches one channel's noise off."""
+    with pytest.raises(ValueError, match=r"^--sensor-noise: x needs a number, got '1=2'"):
+        parse_sensor_noise("x=1=2")
+    n = parse_sensor_noise("x=0,r=0")
+    assert n.sigma == (0.0,) + DEFAULT_SENSOR_SIGMA[1:7] + (0.0,)
+
+
+# ----------------------------------------------------------------------------- actuators
+def test_thrusters_wrench_is_B_times_the_thrusts(thrusters):
+    """``wrench(thrust)`` is the body wrench B thrust, for every thruster alone and mixed."""
+    for i in range(thrusters.n):
+        f = np.zeros(thrusters.n)
+        f[i] = 10.0
+        np.testing.assert_allclose(thrusters.wrench(f), 10.0 * thrusters.B[:, i], atol=1e-12)
+    f = np.arange(1, thrusters.n + 1) * np.array([1, -1] * (thrusters.n // 2))
+    w = thrusters.wrench([int(v) for v in f])                  # any numbers, ints too
+    assert w.shape == (6,) and w.dtype == np.float64
+    np.testing.assert_allclose(w, thrusters.B @ f, atol=1e-12)
+
+
+@pytest.mark.parametrize("hold", [None, (20.0, 5.0)])
+def test_capacity_is_the_largest_command_along_each_axis(thrusters, hold):
+    """capacity()[i] is the largest |tau_i| the allocation achieves with the other axes at
+    0, on a layout whose X capacity differs from its Y capacity (the BlueROV2's B with its
+    X row doubled), with and without the roll and pitch hold."""
+    import dataclasses
+    B = thrusters.B.copy()
+    B[0] *= 2.0
+    th = dataclasses.replace(thrusters, B=B, hold=hold)
+    cap = th.capacity()
+    assert cap.shape == (4,) and cap[0] > 1.5 * cap[1]
+    for i in range(4):
+        for sign in (1.0, -1.0):
+            tau = np.zeros(4)
+            tau[i] = sign * cap[i] * (1 - 1e-6)
+            assert th.allocate(tau)[1] == 1.0, (i, sign)
+            tau[i] = sign * cap[i] * (1 + 1e-3)
+            assert th.allocate(tau)[1] < 1.0, (i, sign)
+
+
+# ----------------------------------------------------------------------------- plants
+def test_saturated_with_thrusters_is_every_commanded_axis_when_scaled():
+    """With thrusters an axis is saturated when the allocation had to scale the command
+    (scale < 1) and the axis was commanded (nonzero, 1 N included); an achievable command
+    saturates nothing, even where the per-axis clip would have."""
+    plant, _ = make_vehicle_plant("simplified", options=PlantOptions(
+        vehicle=BLUE, actuators="thrusters"))
+    cap = plant.thrusters.capacity()
+    plant.step([0.9 * cap[0], 1.0, 0.0, 0.9 * cap[3]])       # each axis within, not together
+    assert plant.allocation_scale < 1.0
+    assert plant.saturated().tolist() == [True, True, False, True]
+    plant.step([0.5 * cap[0], 1.0, 0.0, 0.0])                 # achievable
+    assert plant.allocation_scale == 1.0
+    assert plant.saturated().tolist() == [False, False, False, False]
+
+
+class _Drifter(Plant):
+    """A user's plant: a point moving at its commanded velocity, without armftc's effects
+    (no ``_init_effects``, so no ``thrusters`` attribute)."""
+
+    name = "drifter"
+
+    def _reset(self, eta, nu):
+        self._eta = eta.copy()
+
+    def _integrate(self, tau):
+        self._eta = self._eta + self.dt * tau
+        self.tau_disturbance = np.zeros(4)
+
+    @property
+    def eta(self):
+        return self._eta.copy()
+
+    @property
+    def eta_dot(self):
+        return np.zeros(4)
+
+    @property
+    def nu(self):
+        return np.zeros(4)
+
+
+def test_saturated_of_a_plant_without_thrusters_is_the_per_axis_clip():
+    plant = _Drifter(AUVParams())
+    plant.reset()
+    tmax = np.asarray(AUVParams().tau_max, dtype=float)
+    plant.step([2.0 * tmax[0], 0.5 * tmax[1], -3.0 * tmax[2], 0.0])
+    assert plant.saturated().tolist() == [True, False, True, False]
+
+
+def test_raise_status_raises_the_error_of_each_kernel_status():
+    """Status 1: a MuJoCo warning; 2: the mass matrix with added mass not positive
+    definite (LinAlgError with that message); anything else: divergence."""
+    from armftc.errors import SimulationDivergedError
+    plant, _ = make_vehicle_plant("mujoco")
+    with pytest.raises(np.linalg.LinAlgError,
+                       match="^joint-space mass matrix with added mass is not positive "
+                             "definite$"):
+        plant.raise_status(2, 0.5)
+    for status in (3, 4):
+        with pytest.raises(SimulationDivergedError) as info:
+            plant.raise_status(status, 0.25)
+        assert not isinstance(info.value, np.linalg.LinAlgError)
+        assert info.value.t == 0.25
+
+
+# ----------------------------------------------------------------------------- hydrodynamics
+def test_hydrodynamics_shape_errors_name_the_argument():
+    h = Hydrodynamics(AUVParams())
+    for call, name in ((lambda: h.damping(np.zeros(5)), "nu"),
+                       (lambda: h.added_mass_coriolis(np.zeros(5)), "nu"),
+                       (lambda: h.nonacc_wrench(np.zeros(5), [0, 0, 1], np.zeros(6)), "nu"),
+                       (lambda: h.nonacc_wrench(np.zeros(6), [0, 0, 1], np.zeros(5)), "force")):
+        with pytest.raises(ValueError, match=rf"^{name}: expected shape \(6,\), found \(5,\)"):
+            call()
+
+
+# ----------------------------------------------------------------------------- controllers
+def test_state_view_reads_and_writes_its_slice_of_the_state():
+    """``state_view(lo, hi, doc)`` is a property over ``self._cs[lo:hi]``: reading gives a
+    view of that slice, writing fills it, and the property carries ``doc``."""
+    from armftc.controllers.compiled import state_view
+
+    class Law:
+        phi = state_view(2, 5, "the adaptive estimates")
+
+        def __init__(self):
+            self._cs = np.arange(8.0)
+
+    law = Law()
+    np.testing.assert_array_equal(law.phi, [2.0, 3.0, 4.0])
+    law.phi = [7.0, 8.0, 9.0]
+    np.testing.assert_array_equal(law._cs, [0, 1, 7, 8, 9, 5, 6, 7])
+    law.phi[0] = -1.0                        # a view: writes reach the state
+    assert law._cs[2] == -1.0
+    assert Law.phi.__doc__ == "the adaptive estimates"
+
+
+# ----------------------------------------------------------------------------- scenario
+def test_make_vehicle_plant_defaults_to_the_presets_parameters():
+    """Without ``params`` the plant and the vehicle get the preset's (the BlueROV2's, not
+    the paper's default)."""
+    for name in ("simplified", "mujoco"):
+        plant, vehicle = make_vehicle_plant(name, vehicle=BLUE)
+        assert plant.params == AUVParams.preset(BLUE) != AUVParams()
+        assert vehicle.params == AUVParams.preset(BLUE)
+
+
+@pytest.mark.parametrize("plant_name", ["mujoco", "simplified"])
+def test_make_vehicle_plant_uses_the_given_model_and_its_thrusters(tmp_path, plant_name):
+    """``model``: the vehicle is that MJCF, and the 6-DOF plant's thrusters are its own
+    (here the BlueROV2's with the thrust limits halved), not the preset's."""
+    from pathlib import Path
+    import armftc.vehicle
+    src = Path(armftc.vehicle.model_path("bluerov2_heavy.xml")).parent
+    for f in src.glob("*.xml"):
+        text = f.read_text()
+        if f.name == "bluerov2_actuators.xml":
+            assert 'ctrlrange="-40.2 51.5"' in text
+            text = text.replace('ctrlrange="-40.2 51.5"', 'ctrlrange="-20.1 25.75"')
+        (tmp_path / f.name).write_text(text)
+    model = tmp_path / "bluerov2_heavy.xml"
+    opts = PlantOptions(vehicle=BLUE, model=model, actuators="thrusters")
+    plant, vehicle = make_vehicle_plant(plant_name, options=opts)
+    assert Path(vehicle.path) == model
+    if plant_name == "mujoco":
+        assert Path(plant.model_file) == model
+        np.testing.assert_array_equal(plant.thrusters.hi, 25.75)
+        np.testing.assert_array_equal(plant.thrusters.lo, -20.1)
+
+
+# ----------------------------------------------------------------------------- metrics
+def _acc(**values):
+    from armftc.engine import loop as L
+    acc = np.zeros(L.ACC_SIZE)
+    acc[L.ACC_LAST_ABOVE] = -1.0
+    acc[L.ACC_S_FINITE] = 1.0
+    for name, v in values.items():
+        at = getattr(L, "ACC_" + name.upper())
+        acc[at:at + np.size(v)] = v
+    return acc
+
+
+def _result(error=None):
+    from types import SimpleNamespace
+    return SimpleNamespace(plant="p", controller="c", dt=0.125, control_dt=0.5, error=error)
+
+
+def test_online_metrics_are_the_definitions_of_the_sums():
+    """A run stopped after 4 of 6 planned steps (dt 0.5 s, from t0 = 10 s): the RMS over
+    the 4 steps, the tail over the steps of the planned second half it reached (step 3
+    only), the saturation share of the 4 steps, the effort sum times dt, the reaching
+    time one step after the last step above the threshold (step 1), from t0."""
+    from armftc.metrics import online_metrics
+    acc = _acc(sum_e2=[4.0, 16.0, 36.0, 64.0], tail_e2=[9.0, 1.0, 0.25, 4.0],
+               max_e=[1.5, 2.5, 3.5, 4.5], sat=[1.0, 2.0, 0.0, 4.0],
+               effort=[2.0, 4.0, 6.0, 8.0], max_rp=[0.1, 0.2], last_above=1.0)
+    m = online_metrics(_result(), acc, 4, 6, t0=10.0, wall_time=0.5, reach_threshold=0.25)
+    assert m["plant"] == "p" and m["controller"] == "c"
+    assert m["duration_s"] == 2.0 and m["dt_s"] == 0.125 and m["control_dt_s"] == 0.5
+    assert m["rms_error"] == [1.0, 2.0, 3.0, 4.0]
+    assert m["rms_error_tail"] == [3.0, 1.0, 0.5, 2.0]
+    assert m["max_abs_error"] == [1.5, 2.5, 3.5, 4.5]
+    assert m["saturation_fraction"] == [0.25, 0.5, 0.0, 1.0]
+    assert m["control_effort"] == [1.0, 2.0, 3.0, 4.0]
+    assert m["max_abs_roll_pitch_rad"] == [0.1, 0.2]
+    assert m["reaching_time_s"] == 11.0 and m["reach_threshold"] == 0.25
+    assert m["wall_time_s"] == 0.5 and m["realtime_factor"] == 4.0
+    assert m["completed"] is False
+    # the whole planned run: its tail is steps 3..5 of 6
+    acc6 = _acc(sum_e2=[6.0] * 4, tail_e2=[12.0] * 4, last_above=-1.0)
+    m6 = online_metrics(_result(), acc6, 6, 6, t0=10.0, wall_time=0.0)
+    assert m6["rms_error"] == [1.0] * 4 and m6["rms_error_tail"] == [2.0] * 4
+    assert m6["completed"] is True and m6["realtime_factor"] is None
+    assert m6["reach_threshold"] == 0.05                      # the default, as compute_metrics
+    assert m6["reaching_time_s"] == 10.0                      # never above: from the start
+    assert online_metrics(_result(error="x"), acc6, 6, 6, t0=0.0,
+                          wall_time=1.0)["completed"] is False
+
+
+def test_online_metrics_edge_cases():
+    """Above the threshold at the last step, or a non-finite s: no reaching time; a run
+    stopped before the planned second half: no tail (NaN); no step at all: NaN RMS and
+    None for the per-step maxima and shares."""
+    from armftc.metrics import online_metrics
+    m = online_metrics(_result(), _acc(last_above=3.0), 4, 6, t0=0.0, wall_time=1.0)
+    assert m["reaching_time_s"] is None
+    m = online_metrics(_result(), _acc(last_above=2.0, s_finite=0.0), 4, 6, t0=0.0,
+                       wall_time=1.0)
+    assert m["reaching_time_s"] is None
+    # 7 planned steps: the second half starts at step 7 // 2 = 3, so 4 steps reach 1 of it
+    m = online_metrics(_result(), _acc(tail_e2=[9.0] * 4), 4, 7, t0=0.0, wall_time=1.0)
+    assert m["rms_error_tail"] == [3.0] * 4
+    m = online_metrics(_result(), _acc(sum_e2=[1.0] * 4), 2, 6, t0=0.0, wall_time=1.0)
+    assert m["rms_error"] == [np.sqrt(0.5)] * 4
+    assert all(np.isnan(v) for v in m["rms_error_tail"]) and len(m["rms_error_tail"]) == 4
+    m = online_metrics(_result(), _acc(), 0, 6, t0=0.0, wall_time=1.0)
+    assert all(np.isnan(v) for v in m["rms_error"]) and len(m["rms_error"]) == 4
+    assert m["max_abs_error"] == [None] * 4 and m["saturation_fraction"] == [None] * 4
+    assert m["max_abs_roll_pitch_rad"] == [None] * 2 and m["reaching_time_s"] is None
+    assert m["duration_s"] == 0.0 and m["control_effort"] == [0.0] * 4
+
+
+def test_mujoco_divergence_is_reported_at_the_end_of_the_failing_step():
+    """A step that diverges (here a NaN disturbance from t = 0.05 s, MuJoCo's bad-qacc
+    warning) raises with the time the step was advancing to, t + dt, and the plant's
+    clock still at the step's start."""
+    import armftc
+    from armftc.errors import SimulationDivergedError
+    plant = armftc.make_plant("mujoco", dt=0.01)
+    plant.disturbance = lambda t, eta, nu: np.full(4, np.nan) if t >= 0.0499 else np.zeros(4)
+    plant.reset()
+    with pytest.raises(SimulationDivergedError, match="MuJoCo warning") as info:
+        for _ in range(20):
+            plant.step(np.zeros(4))
+    assert plant.t == pytest.approx(0.05)
+    assert info.value.t == pytest.approx(0.06)
+
+
+def test_compiled_controller_hands_the_kernel_float64_constants():
+    """``ControllerKernel.params`` is documented as float64 constants: integer law
+    parameters are converted."""
+    import numba
+    from armftc.controllers.compiled import CompiledController
+
+    @numba.njit
+    def law(t, eta, eta_dot, nu, ref_eta, ref_dot, ref_ddot, tau_max, params, state, tau):
+        for i in range(4):
+            tau[i] = params[i]
+        return 0
+
+    class Const(CompiledController):
+        name = "const"
+
+    Const.law = staticmethod(law)
+    c = Const(law_params=[1, 2, 3, 4], state_size=4)
+    k = c.kernel()
+    assert k.params.dtype == np.float64 and k.params.tolist() == [1.0, 2.0, 3.0, 4.0]
+
+
+def test_compiled_controller_rejects_an_empty_telemetry_slice():
+    """Every telemetry entry must be a nonempty slice inside the state."""
+    import numba
+    from armftc.controllers.compiled import CompiledController
+
+    @numba.njit
+    def law(t, eta, eta_dot, nu, ref_eta, ref_dot, ref_ddot, tau_max, params, state, tau):
+        return 0
+
+    for layout in ({"s": (2, 2)}, {"s": (0, 4), "x": (3, 9)}, {"s": (0, 4), "x": (5, 3)}):
+        class Bad(CompiledController):
+            name = "bad"
+            telemetry_layout = layout
+        Bad.law = staticmethod(law)
+        with pytest.raises(ValueError, match=r"^Bad.telemetry_layout\["):
+            Bad(law_params=[0.0], state_size=8)
