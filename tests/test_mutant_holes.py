@@ -128,11 +128,16 @@ class _Drifter(Plant):
 
 
 def test_saturated_of_a_plant_without_thrusters_is_the_per_axis_clip():
+    """A plant of the user's own (no thrusters attribute) gets the ideal actuator: the
+    command clipped at +-tau_max per axis, both signs, and saturated() says where."""
     plant = _Drifter(AUVParams())
     plant.reset()
     tmax = np.asarray(AUVParams().tau_max, dtype=float)
     plant.step([2.0 * tmax[0], 0.5 * tmax[1], -3.0 * tmax[2], 0.0])
     assert plant.saturated().tolist() == [True, False, True, False]
+    applied = [tmax[0], 0.5 * tmax[1], -tmax[2], 0.0]         # clipped at +-tau_max
+    np.testing.assert_array_equal(plant.tau_applied, applied)
+    np.testing.assert_allclose(plant.eta, plant.dt * np.array(applied), rtol=1e-15)
 
 
 def test_raise_status_raises_the_error_of_each_kernel_status():
@@ -281,7 +286,12 @@ def test_online_metrics_edge_cases():
     m = online_metrics(_result(), _acc(sum_e2=[1.0] * 4), 2, 6, t0=0.0, wall_time=1.0)
     assert m["rms_error"] == [np.sqrt(0.5)] * 4
     assert all(np.isnan(v) for v in m["rms_error_tail"]) and len(m["rms_error_tail"]) == 4
-    m = online_metrics(_result(), _acc(), 0, 6, t0=0.0, wall_time=1.0)
+    m = online_metrics(_result(), _acc(last_above=0.0), 4, 6, t0=2.0, wall_time=1.0)
+    assert m["reaching_time_s"] == 2.5                        # above at step 0 only
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                         # no 0 / 0 on an empty run
+        m = online_metrics(_result(), _acc(), 0, 6, t0=0.0, wall_time=1.0)
     assert all(np.isnan(v) for v in m["rms_error"]) and len(m["rms_error"]) == 4
     assert m["max_abs_error"] == [None] * 4 and m["saturation_fraction"] == [None] * 4
     assert m["max_abs_roll_pitch_rad"] == [None] * 2 and m["reaching_time_s"] is None
@@ -341,3 +351,116 @@ def test_compiled_controller_rejects_an_empty_telemetry_slice():
         Bad.law = staticmethod(law)
         with pytest.raises(ValueError, match=r"^Bad.telemetry_layout\["):
             Bad(law_params=[0.0], state_size=8)
+
+
+@pytest.mark.parametrize("wrench", ["xfrc", "qfrc"])
+def test_mujoco_plant_reports_and_uses_its_wrench_path(wrench):
+    """``wrench_path`` is the option given, and the hydrodynamic wrench is where it says:
+    in the body's xfrc_applied (qfrc_applied left 0) or in qfrc_applied (xfrc left 0)."""
+    import armftc
+    plant = armftc.make_plant("mujoco", wrench=wrench)
+    assert plant.wrench_path == wrench
+    plant.reset(nu=[0.5, 0.2, 0.1, 0.3])
+    plant.step([10.0, 0.0, 0.0, 1.0])
+    xfrc = plant.data.xfrc_applied[plant.vehicle.body_id]
+    qfrc = plant.data.qfrc_applied
+    used, unused = (xfrc, qfrc) if wrench == "xfrc" else (qfrc, xfrc)
+    assert np.any(used != 0.0) and np.all(unused == 0.0)
+
+
+def test_a_single_actuators_force_joins_the_coupled_solve(tmp_path):
+    """A model with one actuator (here the BlueROV2 with only t1, made a constant 5 N push
+    by an affine bias) on the ideal actuator: MuJoCo applies that force, and the coupled
+    solve includes it, so MuJoCo's qacc still equals the solved one."""
+    from pathlib import Path
+    import armftc.vehicle
+    from armftc.plants.mujoco import MujocoPlant
+    src = Path(armftc.vehicle.model_path("bluerov2_heavy.xml")).parent
+    for f in src.glob("*.xml"):
+        text = f.read_text()
+        if f.name == "bluerov2_actuators.xml":
+            blocks = re.findall(r'    <general name="t\d".*?/>\n', text, re.S)
+            assert len(blocks) == 8
+            for b in blocks[1:]:
+                text = text.replace(b, "")
+            text = text.replace('biastype="none"', 'biastype="affine" biasprm="5 0 0"')
+        text = text.replace(' act="0 0 0 0 0 0 0 0"', ' act="0"')
+        (tmp_path / f.name).write_text(text)
+    v = Vehicle.load(tmp_path / "bluerov2_heavy.xml", params=AUVParams.preset(BLUE))
+    assert v.model.nu == 1
+    plant = MujocoPlant(vehicle=v)
+    plant.step(np.zeros(4))
+    assert np.linalg.norm(plant.data.qfrc_actuator) > 4.0
+    np.testing.assert_allclose(plant.data.qacc, plant.qacc_solved, rtol=1e-9, atol=1e-12)
+
+
+def test_sensor_noise_keeps_the_checked_tuples_and_names_the_field():
+    from armftc.environment import SensorNoise
+    n = SensorNoise(sigma=np.full(8, 0.5), bias=[1] * 8)
+    assert n.sigma == (0.5,) * 8 and type(n.sigma) is tuple
+    assert n.bias == (1.0,) * 8 and type(n.bias) is tuple and type(n.bias[0]) is float
+    assert n == SensorNoise(sigma=(0.5,) * 8, bias=(1.0,) * 8)
+    with pytest.raises(ValueError, match=r"^sensor noise sigma: expected 8 values"):
+        SensorNoise(sigma=[1] * 7)
+    with pytest.raises(ValueError, match=r"^sensor noise bias: expected 8 values"):
+        SensorNoise(bias=[1] * 7)
+
+
+def _models_copy(tmp_path, edit):
+    from pathlib import Path
+    import armftc.vehicle
+    src = Path(armftc.vehicle.model_path("bluerov2_heavy.xml")).parent
+    for f in src.glob("*.xml"):
+        (tmp_path / f.name).write_text(edit(f.name, f.read_text()))
+    return tmp_path / "bluerov2_heavy.xml"
+
+
+def test_thrusters_with_different_lags_are_rejected(tmp_path):
+    """armftc models one lag for all thrusters: 0.1 s and 0.5 s in one model is an error."""
+    def edit(name, text):
+        if name == "bluerov2_actuators.xml":
+            return text.replace('dynprm="0.1"', 'dynprm="0.5"', 1)
+        return text
+    v = Vehicle.load(_models_copy(tmp_path, edit), params=AUVParams.preset(BLUE))
+    with pytest.raises(ValueError, match="different time constants"):
+        Thrusters.from_vehicle(v)
+
+
+def test_a_python_disturbance_with_thrusters_alone_is_refused():
+    """The Python-disturbance path of the RK4 plant has neither thrusters nor a current:
+    either one alone is refused (not silently run on the ideal actuator)."""
+    from armftc.environment import Current
+    from armftc.plants.simplified import SimplifiedPlant
+    th = Thrusters.from_vehicle(Vehicle.preset(BLUE))
+    for kw in (dict(thrusters=th), dict(current=Current((0.1, 0.0, 0.0)))):
+        plant = SimplifiedPlant(AUVParams.preset(BLUE), disturbance=lambda t, e, q: np.zeros(4),
+                                **kw)
+        plant.reset()
+        with pytest.raises(ValueError, match="a Python disturbance runs on the ideal actuator"):
+            plant.step([1.0, 0.0, 0.0, 0.0])
+
+
+def test_set_params_writes_only_the_vehicles_body():
+    import dataclasses
+    plant, _ = make_vehicle_plant("mujoco", vehicle=BLUE)
+    before = plant.model.body_mass.copy()
+    b = plant.vehicle.body_id
+    plant.set_params(dataclasses.replace(AUVParams.preset(BLUE), mass=14.0))
+    assert plant.model.body_mass[b] == 14.0
+    others = np.arange(plant.model.nbody) != b
+    np.testing.assert_array_equal(plant.model.body_mass[others], before[others])
+
+
+@pytest.mark.parametrize("plant_name", ["simplified", "mujoco"])
+def test_reset_clears_the_thrusters_set_points_and_thrusts(plant_name):
+    """After a run, reset() puts the thrusters back at rest: no set-point, no thrust, no
+    wrench."""
+    plant, _ = make_vehicle_plant(plant_name, options=PlantOptions(
+        vehicle=BLUE, actuators="thrusters"))
+    for _ in range(5):
+        plant.step([200.0, 50.0, -30.0, 10.0])
+    assert np.any(plant.thrust_setpoint != 0.0) and np.any(plant.thrust != 0.0)
+    plant.reset()
+    np.testing.assert_array_equal(plant.thrust_setpoint, 0.0)
+    np.testing.assert_array_equal(plant.thrust, 0.0)
+    np.testing.assert_array_equal(plant.wrench_achieved, 0.0)
