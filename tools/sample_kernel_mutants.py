@@ -121,8 +121,29 @@ def site_name(rel: str, fn: str, what: str) -> str:
     return f"{Path(rel).name}:{fn}: {what}"
 
 
+def _first_failure(out: str) -> str:
+    """The first test that failed, from pytest's short summary (or its last line)."""
+    for line in out.splitlines():
+        if line.startswith(("FAILED ", "ERROR ")):
+            return line.split(" - ")[0].split(" ", 1)[1]
+    lines = out.strip().splitlines()
+    return lines[-1] if lines else "?"
+
+
+def _pytest(d: Path, timeout: float):
+    # bounds checking on: an index mutated past an array's end must not pass by reading or
+    # writing the neighbouring buffer
+    env = dict(os.environ, PYTHONPATH=str(d), NUMBA_CACHE_DIR=str(d / ".numba"),
+               NUMBA_BOUNDSCHECK="1")
+    shutil.rmtree(d / ".numba", ignore_errors=True)
+    return subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-m", "not slow",
+                           "-p", "no:cacheprovider"], cwd=d, env=env, capture_output=True,
+                          text=True, timeout=timeout)
+
+
 def _copy_repo(dest: Path) -> None:
-    for name in ("armftc", "models", "tests", "examples", "pyproject.toml"):
+    for name in ("armftc", "models", "tests", "examples", "scenarios", "tools",
+                 "pyproject.toml"):
         src = ROOT / name
         if src.is_dir():
             shutil.copytree(src, dest / name, ignore=shutil.ignore_patterns(
@@ -257,6 +278,8 @@ def main() -> int:
     ap.add_argument("--journal", type=Path, default=ROOT / "tools" / "kernel_mutants.jsonl",
                     help="results so far (committed, so that a later session goes on)")
     ap.add_argument("--list", action="store_true", help="print the plan; run nothing")
+    ap.add_argument("--no-baseline", action="store_true",
+                    help="skip the check that the unmutated copy passes")
     ap.add_argument("--report", action="store_true", help="scores from the journal; run nothing")
     args = ap.parse_args()
     files = [args.file] if args.file else args.files
@@ -291,6 +314,17 @@ def main() -> int:
         _copy_repo(d)
         free.append(d)
     lock = threading.Lock()
+    if todo and not args.no_baseline:
+        # the unmutated copy must pass, or every mutant would count as killed
+        t0 = time.perf_counter()
+        r = _pytest(free[0], args.timeout)
+        if r.returncode != 0:
+            shutil.rmtree(base, ignore_errors=True)
+            print(f"the unmutated copy fails its tests ({_first_failure(r.stdout)}): "
+                  "nothing is run", file=sys.stderr)
+            return 2
+        print(f"baseline: the unmutated copy passes ({time.perf_counter() - t0:.0f} s)",
+              flush=True)
 
     def run(item):
         rel, sha, tree, k, fn = item
@@ -300,17 +334,10 @@ def main() -> int:
         try:
             src, what = _mutate(tree, k)
             (d / rel).write_text(src)
-            # bounds checking on: an index mutated past an array's end must not pass by
-            # reading or writing the neighbouring buffer
-            env = dict(os.environ, PYTHONPATH=str(d), NUMBA_CACHE_DIR=str(d / ".numba"),
-                       NUMBA_BOUNDSCHECK="1")
-            shutil.rmtree(d / ".numba", ignore_errors=True)
             try:
-                r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-m",
-                                    "not slow", "-p", "no:cacheprovider"], cwd=d, env=env,
-                                   capture_output=True, text=True, timeout=args.timeout)
+                r = _pytest(d, args.timeout)
                 killed = r.returncode != 0
-                how = "tests failed" if killed else "survived"
+                how = f"tests failed: {_first_failure(r.stdout)}" if killed else "survived"
             except subprocess.TimeoutExpired:
                 killed, how = True, "timed out"
             (d / rel).write_text((ROOT / rel).read_text())
