@@ -464,3 +464,17 @@ def test_reset_clears_the_thrusters_set_points_and_thrusts(plant_name):
     np.testing.assert_array_equal(plant.thrust_setpoint, 0.0)
     np.testing.assert_array_equal(plant.thrust, 0.0)
     np.testing.assert_array_equal(plant.wrench_achieved, 0.0)
+
+
+def test_current_keeps_the_checked_velocity_and_accepts_short_time_constants():
+    from armftc.environment import Current
+    from armftc.plants.simplified import SimplifiedPlant
+    c = Current(velocity=[1, 0, 0], time_constant=0.5, sigma=0.1)
+    assert c.velocity == (1.0, 0.0, 0.0) and type(c.velocity) is tuple
+    assert c == Current((1.0, 0.0, 0.0), time_constant=0.5, sigma=0.1) and hash(c) == hash(
+        Current((1.0, 0.0, 0.0), time_constant=0.5, sigma=0.1))
+    with pytest.raises(ValueError, match=r"^current velocity: expected 3 values"):
+        Current(velocity=(1.0, 2.0))
+    # a plant feels its current from construction on, before any reset
+    plant = SimplifiedPlant(AUVParams(), current=Current((0.2, -0.1, 0.0)))
+    np.testing.assert_array_equal(plant.current_velocity, [0.2, -0.1, 0.0])
