@@ -23,7 +23,8 @@ content is not run again: an interrupted or partial run (``--part I/N``) is resu
 same command, and parts run on different days add up. ``--report`` prints the score of each
 function and every survivor, and exits 1 if a survivor is not explained in
 docs/mutation-equivalents.md (a line that starts with ``- `` and the survivor's name in
-backquotes). About a minute per mutant and worker on the 2-core reference machine.
+backquotes). Each mutant compiles every kernel afresh: 2.5 to 5 minutes a mutant and
+worker on the 2-core reference machine.
 """
 
 from __future__ import annotations
