@@ -188,15 +188,6 @@ class Outputs:
         self._tmp[target] = tmp = temporary_beside(target)
         return tmp
 
-    def temporary(self, target: str | os.PathLike) -> Path:
-        return self._tmp[Path(target)]
-
-    def discard(self, target: str | os.PathLike) -> None:
-        """Leave ``target`` as it is: its temporary file is removed, nothing renamed."""
-        tmp = self._tmp.pop(Path(target), None)
-        if tmp is not None:
-            _remove(tmp)
-
     def commit(self) -> list[Path]:
         """Rename every written temporary file over its target; returns the targets."""
         written = []

@@ -20,9 +20,9 @@ import time
 
 __all__ = ["is_cached", "compile_notice", "warm_up", "main", "cli"]
 
-#: What the first compile costs, as measured on the project's reference machine (2 cores):
-#: the closed loop of one law with everything it calls, and all of them (``armftc-warmup``).
-FIRST_LOOP_S, ALL_S = 40, 80
+#: What the first compile of one law's closed loop, with everything it calls, costs on the
+#: project's reference machine (2 cores), in seconds.
+FIRST_LOOP_S = 40
 
 
 def _magic_tuple():
