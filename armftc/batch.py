@@ -117,9 +117,10 @@ def _plant_factory(plant: str, params: AUVParams, dt: float, model, options=None
         opts = dc.replace(opts, model=model)
     current = opts.current_model()
     if plant == "simplified":
-        if opts.model is not None:
-            raise ValueError("model: the simplified plant has no MJCF model")
-        th = opts.thrusters(plant, None)
+        # the simplified plant has no MJCF of its own: a given model only brings its
+        # thrusters (their geometry and limits), as in make_vehicle_plant
+        th = opts.thrusters(plant, None if opts.model is None else
+                            armftc.Vehicle.load(opts.model, params=params, dof=6))
         return lambda p: armftc.make_plant("simplified", p, dt=dt, thrusters=th,
                                            current=current)
     dof = 4 if plant == "mujoco-4dof" else 6

@@ -78,7 +78,8 @@ class PlantOptions:
 
     def thrusters(self, plant: str, vehicle):
         """The thrusters for ``plant``: the 6-DOF model's (``vehicle`` when it is the
-        6-DOF one, else the preset's 6-DOF MJCF), whose allocation every plant shares."""
+        6-DOF one, as for the 6-DOF and the simplified plant, else the preset's 6-DOF
+        MJCF), whose allocation every plant shares."""
         from armftc.actuators import Thrusters
         from armftc.vehicle import Vehicle
         if self.actuators != "thrusters":
@@ -107,7 +108,7 @@ def make_vehicle_plant(plant: str, params: AUVParams | None = None, *, dt: float
     current = opts.current_model()
     if plant == "simplified":
         p = armftc.make_plant("simplified", params, dt=dt, disturbance=disturbance,
-                              thrusters=opts.thrusters(plant, None), current=current)
+                              thrusters=opts.thrusters(plant, vehicle), current=current)
     else:
         p = armftc.make_plant(plant, dt=dt, vehicle=vehicle, disturbance=disturbance,
                               thrusters=opts.thrusters(plant, vehicle), current=current)

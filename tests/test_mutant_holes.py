@@ -101,6 +101,21 @@ def test_saturated_with_thrusters_is_every_commanded_axis_when_scaled():
     assert plant.saturated().tolist() == [False, False, False, False]
 
 
+@pytest.mark.parametrize("plant_name", ["simplified", "mujoco"])
+def test_allocation_scale_is_one_before_the_first_step(plant_name):
+    """Nothing was scaled down before a step: the scale reads 1 on a new plant and after
+    reset(), also when the last step before the reset had to scale its command."""
+    plant, _ = make_vehicle_plant(plant_name, options=PlantOptions(
+        vehicle=BLUE, actuators="thrusters"))
+    assert plant.allocation_scale == 1.0
+    cap = plant.thrusters.capacity()
+    plant.step([2.0 * cap[0], 0.0, 0.0, 0.0])
+    assert plant.allocation_scale < 1.0
+    plant.reset()
+    assert plant.allocation_scale == 1.0
+    assert not plant.saturated().any()
+
+
 class _Drifter(Plant):
     """A user's plant: a point moving at its commanded velocity, without armftc's effects
     (no ``_init_effects``, so no ``thrusters`` attribute)."""
@@ -200,8 +215,9 @@ def test_make_vehicle_plant_defaults_to_the_presets_parameters():
 
 @pytest.mark.parametrize("plant_name", ["mujoco", "simplified"])
 def test_make_vehicle_plant_uses_the_given_model_and_its_thrusters(tmp_path, plant_name):
-    """``model``: the vehicle is that MJCF, and the 6-DOF plant's thrusters are its own
-    (here the BlueROV2's with the thrust limits halved), not the preset's."""
+    """``model``: the vehicle is that MJCF, and the plant's thrusters are its own (here the
+    BlueROV2's with the thrust limits halved), not the preset's: the 6-DOF plant's, and the
+    simplified plant's, which allocates through the 6-DOF model's thrusters."""
     from pathlib import Path
     import armftc.vehicle
     src = Path(armftc.vehicle.model_path("bluerov2_heavy.xml")).parent
@@ -217,8 +233,14 @@ def test_make_vehicle_plant_uses_the_given_model_and_its_thrusters(tmp_path, pla
     assert Path(vehicle.path) == model
     if plant_name == "mujoco":
         assert Path(plant.model_file) == model
-        np.testing.assert_array_equal(plant.thrusters.hi, 25.75)
-        np.testing.assert_array_equal(plant.thrusters.lo, -20.1)
+    np.testing.assert_array_equal(plant.thrusters.hi, 25.75)
+    np.testing.assert_array_equal(plant.thrusters.lo, -20.1)
+    # the batch engine's factory builds the same plant
+    from armftc.batch import _plant_factory
+    other = _plant_factory(plant_name, AUVParams.preset(BLUE), 1e-3, None, opts)(
+        AUVParams.preset(BLUE))
+    np.testing.assert_array_equal(other.thrusters.hi, 25.75)
+    np.testing.assert_array_equal(other.thrusters.lo, -20.1)
 
 
 # ----------------------------------------------------------------------------- metrics

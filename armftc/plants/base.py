@@ -140,6 +140,7 @@ class Plant(abc.ABC):
         cur, rng = (Current() if current is None else current).packed()
         self._fx = (cur, rng, actuators is not None, tp, B6, Ba, lo, hi, normals, offsets,
                     work, ctrl, act, np.zeros(6), np.zeros(4), np.zeros(E.AUX_SIZE))
+        self._fx[15][E.AUX_SCALE] = 1.0     # no command scaled down before the first step
 
     def _reset_effects(self) -> None:
         from armftc.environment import Current
@@ -149,6 +150,8 @@ class Plant(abc.ABC):
         fx[1][:] = rng
         for a in fx[11:16]:
             a[...] = 0.0
+        from armftc.engine import effects as E
+        fx[15][E.AUX_SCALE] = 1.0
 
     @property
     def thrust(self) -> np.ndarray | None:
