@@ -119,6 +119,9 @@ def _plant_factory(plant: str, params: AUVParams, dt: float, model, options=None
     if plant == "simplified":
         # the simplified plant has no MJCF of its own: a given model only brings its
         # thrusters (their geometry and limits), as in make_vehicle_plant
+        if opts.model is not None and opts.actuators != "thrusters":
+            raise ValueError("model: the simplified plant has no MJCF model; a model only "
+                             "brings its thrusters (actuators 'thrusters')")
         th = opts.thrusters(plant, None if opts.model is None else
                             armftc.Vehicle.load(opts.model, params=params, dof=6))
         return lambda p: armftc.make_plant("simplified", p, dt=dt, thrusters=th,

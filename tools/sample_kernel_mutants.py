@@ -17,14 +17,22 @@ the mutated file into a copy of the repository, lets numba compile it afresh wit
 checking and runs the fast test selection (``-m "not slow" -x``) there; a mutant is killed
 when a test fails or the run times out.
 
+The tests run in an order that finds a kill early, and that still says which tests killed a
+mutant before this issue's tests existed: first the older test files, then ``NEW_TESTS``; in
+each group first the files and tests whose failures killed mutants of the same function (then
+of the same file) in the journal, then the rest, quickest first (the unmutated copy's run
+measures each test). So a mutant is killed *by the older suite* exactly when its first failure
+is not in ``NEW_TESTS``, and ``--report`` gives both scores.
+
 Every result is appended to a journal (``--journal``, one JSON line per mutant, keyed by the
 file's content hash and the site), and a site already in the journal for the same file
 content is not run again: an interrupted or partial run (``--part I/N``) is resumed by the
 same command, and parts run on different days add up. ``--report`` prints the score of each
 function and every survivor, and exits 1 if a survivor is not explained in
 docs/mutation-equivalents.md (a line that starts with ``- `` and the survivor's name in
-backquotes). Each mutant compiles every kernel afresh: 2.5 to 5 minutes a mutant and
-worker on the 2-core reference machine.
+backquotes). Each mutant compiles every kernel it runs afresh (about a minute of a core:
+numba's cache cannot tell which cached caller inlined the mutated function), so a mutant the
+tests kill costs 1 to 1.5 minutes of a core, a survivor 2.5 (the whole fast selection).
 """
 
 from __future__ import annotations
@@ -131,15 +139,88 @@ def _first_failure(out: str) -> str:
     return lines[-1] if lines else "?"
 
 
-def _pytest(d: Path, timeout: float):
+#: the test files this issue added: a mutant only they kill was missed by the older suite
+NEW_TESTS = ("tests/test_invariants.py", "tests/test_mutant_holes.py")
+_PLUGIN = "_kernel_mutant_order"
+_PLUGIN_SRC = '''"""Orders the tests (MUTANT_ORDER: JSON {"new": [test files], "rank": {nodeid: rank}}:
+the files in "new" last, in each group by rank, unranked ones after, in file order) and
+records each test's duration (MUTANT_DURATIONS: where to write {nodeid: seconds})."""
+import json
+import os
+
+_durations = {}
+
+
+def pytest_collection_modifyitems(session, config, items):
+    path = os.environ.get("MUTANT_ORDER")
+    if path:
+        with open(path) as f:
+            order = json.load(f)
+        rank, new = order["rank"], tuple(order["new"])
+        big = float(len(rank) + 1)
+        index = {id(it): i for i, it in enumerate(items)}
+        items[:] = sorted(items, key=lambda it: (it.nodeid.split("::", 1)[0] in new,
+                                                 rank.get(it.nodeid, big), index[id(it)]))
+
+
+def pytest_runtest_logreport(report):
+    _durations[report.nodeid] = _durations.get(report.nodeid, 0.0) + report.duration
+
+
+def pytest_sessionfinish(session, exitstatus):
+    path = os.environ.get("MUTANT_DURATIONS")
+    if path:
+        with open(path, "w") as f:
+            json.dump(_durations, f)
+'''
+
+
+def _is_new(nodeid: str) -> bool:
+    return nodeid.split("::", 1)[0] in NEW_TESTS
+
+
+def _order(durations: dict[str, float], kills: list[dict], rel: str, fn: str) -> dict:
+    """The plugin's order for a mutant of ``fn`` in ``rel``: older tests before NEW_TESTS;
+    in each, the files whose tests killed mutants of this function (then of this file)
+    first, and in each file its killers first, then the quickest first (``durations``: the
+    unmutated run's seconds of each test; empty: file order)."""
+    weight = defaultdict(float)            # test -> how much its past kills say
+    for e in kills:
+        test = e["how"].removeprefix("tests failed: ")
+        weight[test] += 100.0 if (e["file"], e["function"]) == (rel, fn) else \
+            10.0 if e["file"] == rel else 1.0
+    files = defaultdict(lambda: [0.0, 0.0])  # file -> [kill weight, seconds]
+    for test, sec in durations.items():
+        f = files[test.split("::", 1)[0]]
+        f[0] += weight.get(test, 0.0)
+        f[1] += sec
+
+    def key(test):
+        name = test.split("::", 1)[0]
+        w, sec = files[name]
+        return (_is_new(test), -w, sec, name, -weight.get(test, 0.0), durations[test])
+
+    return {"new": list(NEW_TESTS),
+            "rank": {t: i for i, t in enumerate(sorted(durations, key=key))}}
+
+
+def _pytest(d: Path, timeout: float, order: dict | None = None, durations_out: Path | None = None):
     # bounds checking on: an index mutated past an array's end must not pass by reading or
     # writing the neighbouring buffer
     env = dict(os.environ, PYTHONPATH=str(d), NUMBA_CACHE_DIR=str(d / ".numba"),
                NUMBA_BOUNDSCHECK="1")
+    env.pop("MUTANT_ORDER", None)
+    env.pop("MUTANT_DURATIONS", None)
+    if order is not None:
+        (d / ".order.json").write_text(json.dumps(order))
+        env["MUTANT_ORDER"] = str(d / ".order.json")
+    if durations_out is not None:
+        env["MUTANT_DURATIONS"] = str(durations_out)
+    (d / f"{_PLUGIN}.py").write_text(_PLUGIN_SRC)
     shutil.rmtree(d / ".numba", ignore_errors=True)
     return subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-m", "not slow",
-                           "-p", "no:cacheprovider"], cwd=d, env=env, capture_output=True,
-                          text=True, timeout=timeout)
+                           "-p", "no:cacheprovider", "-p", _PLUGIN], cwd=d, env=env,
+                          capture_output=True, text=True, timeout=timeout)
 
 
 def _copy_repo(dest: Path) -> None:
@@ -217,24 +298,34 @@ def _explained() -> set[str]:
     return names
 
 
+def _killed_by_older(e: dict) -> bool:
+    return e["killed"] and not _is_new(e["how"].removeprefix("tests failed: "))
+
+
 def report(journal: Journal, files) -> int:
-    """Per-function scores from the journal (latest content of each file only)."""
+    """Per-function scores from the journal (latest content of each file only): ``score``
+    with the whole fast selection, ``before`` with the older tests alone (NEW_TESTS left
+    out); equivalent mutants count as killed in both."""
     shas = {rel: hashlib.sha256((ROOT / rel).read_text().encode()).hexdigest()[:16]
             for rel in files}
     entries = {}
     for e in journal.read():
         if shas.get(e["file"]) == e["sha"]:
-            entries[(e["file"], e["site"])] = e
+            entries[(e["file"], e["site"])] = e      # the latest result of a site counts
     explained = _explained()
     unexplained = []
-    print(f"{'function':<44} {'sites':>5} {'run':>4} {'killed':>6} {'equiv':>5} "
-          f"{'alive':>5} {'score':>6}")
+    print(f"{'function':<44} {'sites':>5} {'run':>4} {'killed':>6} {'older':>5} {'equiv':>5} "
+          f"{'alive':>5} {'score':>6} {'before':>6}")
+
+    def pct(a, n):
+        return f"{100 * a / n:5.1f}%" if n else "     -"
+
     for rel in files:
         sites = _sites(ast.parse((ROOT / rel).read_text()))
         n_by_fn = defaultdict(int)
         for _, _, fn in sites:
             n_by_fn[fn] += 1
-        stats = defaultdict(lambda: [0, 0, 0, 0])     # run, killed, equivalent, alive
+        stats = defaultdict(lambda: [0, 0, 0, 0, 0])  # run, killed, by older, equiv, alive
         for (f, _), e in entries.items():
             if f != rel:
                 continue
@@ -242,21 +333,22 @@ def report(journal: Journal, files) -> int:
             s[0] += 1
             if e["killed"]:
                 s[1] += 1
+                s[2] += _killed_by_older(e)
             elif site_name(rel, e["function"], e["what"]) in explained:
-                s[2] += 1
-            else:
                 s[3] += 1
+            else:
+                s[4] += 1
                 unexplained.append(site_name(rel, e["function"], e["what"]))
-        tot = [0, 0, 0, 0]
+        tot = [0] * 5
         for fn in sorted(n_by_fn):
-            s = stats.get(fn, [0, 0, 0, 0])
+            s = stats.get(fn, [0] * 5)
             tot = [a + b for a, b in zip(tot, s)]
-            score = f"{100 * (s[1] + s[2]) / s[0]:5.1f}%" if s[0] else "     -"
             print(f"{Path(rel).name + ':' + fn:<44} {n_by_fn[fn]:>5} {s[0]:>4} {s[1]:>6} "
-                  f"{s[2]:>5} {s[3]:>5} {score:>6}")
-        score = f"{100 * (tot[1] + tot[2]) / tot[0]:5.1f}%" if tot[0] else "     -"
+                  f"{s[2]:>5} {s[3]:>5} {s[4]:>5} {pct(s[1] + s[3], s[0]):>6} "
+                  f"{pct(s[2] + s[3], s[0]):>6}")
         print(f"{Path(rel).name + ' (all)':<44} {len(sites):>5} {tot[0]:>4} {tot[1]:>6} "
-              f"{tot[2]:>5} {tot[3]:>5} {score:>6}\n")
+              f"{tot[2]:>5} {tot[3]:>5} {tot[4]:>5} {pct(tot[1] + tot[3], tot[0]):>6} "
+              f"{pct(tot[2] + tot[3], tot[0]):>6}\n")
     for name in unexplained:
         print(f"  survived, not explained: {name}")
     return 1 if unexplained else 0
@@ -282,6 +374,8 @@ def main() -> int:
     ap.add_argument("--no-baseline", action="store_true",
                     help="skip the check that the unmutated copy passes")
     ap.add_argument("--report", action="store_true", help="scores from the journal; run nothing")
+    ap.add_argument("--rerun-survivors", action="store_true",
+                    help="run the planned sites that survived again (after a test was added)")
     args = ap.parse_args()
     files = [args.file] if args.file else args.files
     journal = Journal(args.journal)
@@ -298,7 +392,8 @@ def main() -> int:
         if not 1 <= i <= n:
             raise SystemExit(f"--part: expected I/N with 1 <= I <= N, got {args.part}")
         plan = plan[i - 1::n]
-    done = {(e["file"], e["sha"], e["site"]) for e in journal.read()}
+    latest = {(e["file"], e["sha"], e["site"]): e for e in journal.read()}
+    done = {k for k, e in latest.items() if e["killed"] or not args.rerun_survivors}
     todo = [p for p in plan if (p[0], p[1], p[3]) not in done]
     print(f"{len(plan)} mutants planned in {len(files)} files, {len(plan) - len(todo)} already "
           f"in {args.journal}, {len(todo)} to run", flush=True)
@@ -315,17 +410,21 @@ def main() -> int:
         _copy_repo(d)
         free.append(d)
     lock = threading.Lock()
+    timings = args.journal.with_suffix(".durations.json")
     if todo and not args.no_baseline:
-        # the unmutated copy must pass, or every mutant would count as killed
+        # the unmutated copy must pass, or every mutant would count as killed; its run
+        # measures each test, for the order
         t0 = time.perf_counter()
-        r = _pytest(free[0], args.timeout)
+        r = _pytest(free[0], args.timeout, durations_out=base / "durations.json")
         if r.returncode != 0:
             shutil.rmtree(base, ignore_errors=True)
             print(f"the unmutated copy fails its tests ({_first_failure(r.stdout)}): "
                   "nothing is run", file=sys.stderr)
             return 2
+        shutil.copyfile(base / "durations.json", timings)
         print(f"baseline: the unmutated copy passes ({time.perf_counter() - t0:.0f} s)",
               flush=True)
+    durations = json.loads(timings.read_text()) if timings.is_file() else {}
 
     def run(item):
         rel, sha, tree, k, fn = item
@@ -335,15 +434,16 @@ def main() -> int:
         try:
             src, what = _mutate(tree, k)
             (d / rel).write_text(src)
+            order = _order(durations, [e for e in journal.read() if e["killed"]], rel, fn)
             try:
-                r = _pytest(d, args.timeout)
+                r = _pytest(d, args.timeout, order)
                 killed = r.returncode != 0
                 how = f"tests failed: {_first_failure(r.stdout)}" if killed else "survived"
             except subprocess.TimeoutExpired:
                 killed, how = True, "timed out"
             (d / rel).write_text((ROOT / rel).read_text())
             entry = {"file": rel, "sha": sha, "site": k, "function": fn, "what": what,
-                     "killed": killed, "how": how,
+                     "killed": killed, "how": how, "older_first": True,
                      "seconds": round(time.perf_counter() - t0, 1)}
             journal.append(entry)
             return entry
