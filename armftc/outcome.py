@@ -23,7 +23,7 @@ compared with ``tracked_tail_rms_m``, its psi component with ``tracked_tail_rms_
 Only the ``result.n`` filled rows are read, so a partial result (a failed or still running
 run) classifies too. Plants without roll and pitch record zeros there and never capsize.
 
-Default thresholds (README, "Results", 60 s helix): every run that tracks has a tail error of
+Default thresholds (docs/results.md, 60 s helix): every run that tracks has a tail error of
 at most 0.094 m (adaptive ARM-FTC on the 4-DOF plants; known and RISE 0.00009 to 0.012 m,
 known on the 6-DOF plant 0.0027 m), every run that fails has at least 4.75 m (RISE on the
 6-DOF plant; ARM-FTC 17.2 m). 0.5 m lies between them with a margin of 5x above the worst
@@ -32,7 +32,7 @@ tracking run and 9x below the best failing one; it is also half the paper's init
 same role for psi: whole-run RMS psi is at most 0.099 rad when tracking, at least 1.6 rad when
 not. 60 degrees of roll or pitch: the known-parameter variant survives the 6-DOF helix with up
 to 56 degrees of roll; a vehicle past 60 degrees has in every run seen here gone on to roll
-over (the README's "ARM-FTC and RISE capsize": roll reaches pi).
+over (docs/results.md: "ARM-FTC and RISE capsize", roll reaches pi).
 """
 
 from __future__ import annotations
@@ -50,7 +50,7 @@ __all__ = ["OUTCOMES", "Outcome", "OutcomeThresholds", "classify", "CAPSIZE_HINT
 OUTCOMES = ("tracked", "degraded", "diverged", "capsized", "error")
 
 #: The explanation a capsize summary points to.
-CAPSIZE_HINT = ("the 4-DOF controller does not act on roll or pitch; see README, Results")
+CAPSIZE_HINT = ("the 4-DOF controller does not act on roll or pitch; see docs/results.md")
 
 
 @dataclasses.dataclass(frozen=True)

@@ -5,7 +5,7 @@ Degree-of-freedom order for every 6-tuple is Fossen's: surge, sway, heave, roll,
 
 Table 1 of Wu (2022) lists hydrodynamic derivatives as magnitudes. With Fossen's signs
 (X_udot < 0, X_u < 0, ...) every entry below is the positive magnitude that *adds* to the
-inertia or *opposes* the motion. See ``docs/model.md`` section 2 and the README "Assumptions".
+inertia or *opposes* the motion. See ``docs/model.md`` sections 2 and 9 (assumptions).
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Regenerate the README's pictures (headless):
+"""Regenerate the pictures of README.md, docs/results.md and docs/bluerov2.md (headless):
 
     python docs/make_images.py            # writes docs/images/*.png
 

@@ -184,7 +184,7 @@ def test_capsizing_runs_agree_until_the_capsize_and_capsize_at_the_same_time(con
     """ARM-FTC and RISE on the 6-DOF plant roll over; after that the motion is chaotic and
     round-off differences grow to metres (the previous implementation itself moves its
     RMS x error from 4.01 to 3.46 m for a change of 2e-16 in the initial y, or to 3.48 m
-    with OpenBLAS's Haswell kernels: README, Results). What must hold: the trajectories
+    with OpenBLAS's Haswell kernels: docs/results.md). What must hold: the trajectories
     agree within the loop's round-off sensitivity over the first 15 s, and the capsize comes
     at the same control step."""
     from armftc.outcome import classify
@@ -211,7 +211,7 @@ TABLE = {
 
 @pytest.mark.parametrize("plant,controller", sorted(TABLE))
 def test_the_nine_row_table_holds(plant, controller):
-    """README's comparison table, rounded as printed (the two capsizing rows are held by
+    """docs/results.md's comparison table, rounded as printed (the two capsizing rows are held by
     the test above: their RMS after the roll-over is round-off-sensitive)."""
     rms, tail, sat = TABLE[plant, controller]
     m = _run(plant, controller, 60.0).metrics

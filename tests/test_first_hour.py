@@ -451,7 +451,7 @@ def test_mujoco_outside_the_supported_range_is_named_in_one_line():
 
 def test_the_declared_ranges_are_the_checked_ones():
     """pyproject's mujoco range is the one the engine checks at import; every module a test
-    skips without is installed by an extra ([test] or [cluster]), so the README's skip count
+    skips without is installed by an extra ([test] or [cluster]), so docs/testing.md's skip count
     holds on `pip install -e ".[test]"`."""
     from armftc.engine import _capi
 

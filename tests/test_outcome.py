@@ -118,7 +118,7 @@ def test_first_crossing_time_with_negative_roll():
     assert out.summary() == (f"capsized at t = {first * 0.01:.3f} s "
                              f"(roll {math.degrees(abs(roll[first])):.1f} deg > 60 deg): "
                              f"{CAPSIZE_HINT}")
-    assert "README" in out.summary()
+    assert "docs/results.md" in out.summary()
 
 
 def test_pitch_capsizes_too_and_both_axes_are_named():

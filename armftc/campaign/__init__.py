@@ -1,5 +1,5 @@
 """Robustness campaigns: a grid of factors times Monte Carlo draws of an uncertain vehicle,
-run on all cores or a Ray cluster, one Parquet row per run (README, "Robustness study").
+run on all cores or a Ray cluster, one Parquet row per run (docs/campaigns.md).
 
     from armftc.campaign import load_spec, run_campaign, summarize, summary_markdown
     spec = load_spec("scenarios/campaigns/paper_uncertain.toml")

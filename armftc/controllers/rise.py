@@ -36,7 +36,7 @@ class RISEGains:
     sway, heave and yaw (M = 44, 85, 43, 92): ks = 20 diverges on every axis. Defaults:
     a1 = 4, a2 = 2 (more damping of e2, slower integral), ks = 200 (ks + 1 is 1.85 times the
     bound in yaw, 1.95 in sway), b = 30 (above the disturbance's
-    amplitude of 20 N), chosen by a sweep on the 60 s helix (README).
+    amplitude of 20 N), chosen by a sweep on the 60 s helix (docs/results.md).
     """
 
     a1: float = 4.0     # 1/s, filtered-error gain
