@@ -2,17 +2,29 @@
 
 The controllers are designed on the paper's simplified 4-DOF model (surge, sway, heave,
 yaw); the plants are that model (numpy) and MuJoCo bodies with 4 and 6 degrees of freedom.
+
+Subpackages, from the bottom up (each may import only those below it):
+
+* :mod:`armftc.engine`: the compiled kernels and the closed loop (imports nothing else);
+* :mod:`armftc.model`: the paper's mathematics and the water;
+* :mod:`armftc.vehicles`: MJCF vehicles, their parameters and thrusters;
+* :mod:`armftc.plants`: the 4-DOF model and the MuJoCo bodies behind one interface;
+* :mod:`armftc.controllers`: ARM-FTC, its known-parameter variant, RISE, users' laws;
+* :mod:`armftc.sim`: the plant factory, single runs, batches, metrics and outcomes;
+* :mod:`armftc.viz`: recordings, rendering and video;
+* :mod:`armftc.campaign`: robustness campaigns;
+* :mod:`armftc.apps`: the command-line programs.
 """
 
-from armftc.params import AUVParams
-from armftc.references import Helix, Constant, ReferenceSample
-from armftc.disturbances import PaperDisturbance, NoDisturbance, make_disturbance
+from armftc.model.params import AUVParams
+from armftc.model.references import Helix, Constant, ReferenceSample
+from armftc.model.disturbances import PaperDisturbance, NoDisturbance, make_disturbance
 from armftc.errors import SimulationDivergedError
 from armftc.plants import Plant, SimplifiedPlant, make_plant, PLANTS
 from armftc.controllers import (ARMFTC, ARMFTCGains, Controller, KnownParameterFTC, RISE,
                                 RISEGains, State, make_controller)
-from armftc.regressor import known_phi, regressor
-from armftc.runner import SimulationResult, simulate
+from armftc.model.regressor import known_phi, regressor
+from armftc.sim.runner import SimulationResult, simulate
 
 __all__ = [
     "AUVParams", "Helix", "Constant", "ReferenceSample", "PaperDisturbance", "NoDisturbance",
@@ -23,10 +35,50 @@ __all__ = [
 ]
 
 #: names imported on first use (module: names), see __getattr__
-_LAZY = {"armftc.vehicle": ("Vehicle",), "armftc.actuators": ("Thrusters",),
-         "armftc.environment": ("Current", "SensorNoise"),
-         "armftc.scenario": ("PlantOptions", "make_vehicle_plant")}
+_LAZY = {"armftc.vehicles.vehicle": ("Vehicle",), "armftc.vehicles.actuators": ("Thrusters",),
+         "armftc.model.environment": ("Current", "SensorNoise"),
+         "armftc.sim.factory": ("PlantOptions", "make_vehicle_plant")}
 __version__ = "0.1.0"
+
+#: modules that moved into the subpackages: their old names still import (the same module
+#: object, so that ``armftc.recording is armftc.viz.recording``)
+_MOVED = {
+    "params": "model.params", "kinematics": "model.kinematics", "model4": "model.model4",
+    "regressor": "model.regressor", "references": "model.references",
+    "disturbances": "model.disturbances", "environment": "model.environment",
+    "hydrodynamics": "model.hydrodynamics", "vehicle": "vehicles.vehicle",
+    "assets": "vehicles.assets", "actuators": "vehicles.actuators", "runner": "sim.runner",
+    "batch": "sim.batch", "scenario": "sim.factory", "metrics": "sim.metrics",
+    "outcome": "sim.outcome", "progress": "sim.progress", "recording": "viz.recording",
+    "shapes": "viz.shapes", "rendering": "viz.rendering", "video": "viz.video",
+    "gl": "viz.gl", "figures": "viz.figures", "engine.warmup": "apps.warmup",
+    "cli": "apps.cli",
+}
+
+
+class _MovedModules:
+    """A meta-path finder that imports ``armftc.<old>`` as the module it moved to."""
+
+    @staticmethod
+    def find_spec(name, path=None, target=None):
+        import importlib.util
+        if not name.startswith("armftc.") or name[7:] not in _MOVED:
+            return None
+        return importlib.util.spec_from_loader(name, _MovedModules)
+
+    @staticmethod
+    def create_module(spec):
+        import importlib
+        return importlib.import_module("armftc." + _MOVED[spec.name[7:]])
+
+    @staticmethod
+    def exec_module(module):
+        pass
+
+
+if not any(f is _MovedModules or type(f).__name__ == "_MovedModules" for f in
+           __import__("sys").meta_path):
+    __import__("sys").meta_path.append(_MovedModules)
 
 
 def __getattr__(name: str):
@@ -36,4 +88,6 @@ def __getattr__(name: str):
     for module, names in _LAZY.items():
         if name in names:
             return getattr(importlib.import_module(module), name)
+    if name in _MOVED:          # armftc.batch, armftc.recording, ... by their old names
+        return importlib.import_module(f"armftc.{name}")
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -24,7 +24,7 @@ import mujoco
 import numpy as np
 
 import armftc
-from armftc.batch import BatchRun, simulate_batch
+from armftc.sim.batch import BatchRun, simulate_batch
 from armftc.controllers import make_controller
 from armftc.engine import kernels as K
 

@@ -20,14 +20,14 @@ import tempfile
 import time
 from pathlib import Path
 
-from armftc.gl import configure_gl
+from armftc.viz.gl import configure_gl
 
-BACKEND = configure_gl()  # before mujoco is imported (see armftc.gl)
+BACKEND = configure_gl()  # before mujoco is imported (see armftc.viz.gl)
 
 import armftc  # noqa: E402
 from armftc.controllers import make_controller  # noqa: E402
-from armftc.recording import RerunLogger, make_blueprint, open_recording  # noqa: E402
-from armftc.rendering import FrameRenderer  # noqa: E402
+from armftc.viz.recording import RerunLogger, make_blueprint, open_recording  # noqa: E402
+from armftc.viz.rendering import FrameRenderer  # noqa: E402
 
 
 class _Timed:

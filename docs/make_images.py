@@ -4,10 +4,10 @@
     python docs/make_images.py            # writes docs/images/*.png
 
 * chase_frames.png: four chase-camera frames of ARM-FTC's known-parameter variant on the
-  6-DOF MuJoCo plant along the paper's helix (rendered by armftc.rendering.FrameRenderer,
+  6-DOF MuJoCo plant along the paper's helix (rendered by armftc.viz.rendering.FrameRenderer,
   the same code that draws the recording's video stream, here in this process);
 * fig6_errors.png: the paper's Fig. 6 (tracking errors of the three controllers) on the
-  simplified model, from armftc.figures;
+  simplified model, from armftc.viz.figures;
 * plants_roll.png: tracking error and roll of the three controllers on the 6-DOF plant;
 * bluerov2_frames.png: four chase-camera frames of ARM-FTC flying the BlueROV2 Heavy on its
   thrusters, roll and pitch held, in a 0.2 m/s current.
@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from armftc.gl import configure_gl
+from armftc.viz.gl import configure_gl
 
 configure_gl()
 
@@ -26,7 +26,7 @@ import numpy as np  # noqa: E402
 import armftc  # noqa: E402
 from armftc import figures  # noqa: E402
 from armftc.controllers import make_controller  # noqa: E402
-from armftc.rendering import FrameRenderer  # noqa: E402
+from armftc.viz.rendering import FrameRenderer  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "images"
 
@@ -75,7 +75,7 @@ def main() -> None:
 def bluerov2_frames(path: Path) -> None:
     from PIL import Image
 
-    from armftc.scenario import DEFAULT_HOLD, PlantOptions, helix_for, make_vehicle_plant
+    from armftc.sim.factory import DEFAULT_HOLD, PlantOptions, helix_for, make_vehicle_plant
 
     opts = PlantOptions(vehicle="bluerov2-heavy", actuators="thrusters", hold=DEFAULT_HOLD,
                         current=(0.2, 0.0, 0.0))

@@ -23,7 +23,7 @@ sys.path.insert(0, str(ROOT / "tools"))
 
 import web_viewer  # noqa: E402
 
-from armftc.recording import TIMELINE, read_recording  # noqa: E402
+from armftc.viz.recording import TIMELINE, read_recording  # noqa: E402
 
 SIZE = (1600, 1000)
 

@@ -2,7 +2,7 @@
 
     tau* = M* eta_ddot_d + Kp e + Kd e_dot,   tau = J(psi)^-1 tau*
 
-written as a numba kernel, so that ``armftc.simulate`` and ``armftc.batch.simulate_batch``
+written as a numba kernel, so that ``armftc.simulate`` and ``armftc.sim.batch.simulate_batch``
 run it inside their compiled loop (about 4 us per 1 ms control step on the 6-DOF plant)
 instead of calling back into Python every step (about 60 us). Use it like any controller:
 
@@ -72,6 +72,6 @@ class PD(CompiledController):
     def __init__(self, params=None, *, kp: float = 40.0, kd: float = 30.0):
         if not (kp > 0 and kd > 0 and math.isfinite(kp) and math.isfinite(kd)):
             raise ValueError(f"PD: expected gains kp, kd > 0, got {kp!r}, {kd!r}")
-        from armftc.params import AUVParams
+        from armftc.model.params import AUVParams
         p = AUVParams() if params is None else params
         super().__init__(p, law_params=[kp, kd, *p.m4], state_size=6)

@@ -1,2 +1,2 @@
 """The MJCF files of the vehicle and its scene, installed as the package data ``armftc.models``
-(see ``armftc.assets``)."""
+(see ``armftc.vehicles.assets``)."""

@@ -1,7 +1,7 @@
 """The paper's regression matrix (Wu 2022, section 4, eq. 43) read from its printed text.
 
 The nonzero entries are kept below nearly verbatim and evaluated by a tiny interpreter, so the
-tests have a Z that shares no code with ``armftc.regressor``: `test_regressor_columns.py`
+tests have a Z that shares no code with ``armftc.model.regressor``: `test_regressor_columns.py`
 holds the library to it entry by entry, and the controller tests use it for their expected
 values.
 """

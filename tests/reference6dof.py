@@ -1,8 +1,8 @@
 """An independent 6-DOF reference model of the vehicle, for the tests (not part of armftc).
 
 Fossen's equations of motion about the body origin O (centre of buoyancy), body frame FLU,
-world frame z up, written out here in numpy without armftc.hydrodynamics or armftc.plants.
-Only the numbers are read from an :class:`armftc.params.AUVParams`; every matrix is built
+world frame z up, written out here in numpy without armftc.model.hydrodynamics or armftc.plants.
+Only the numbers are read from an :class:`armftc.model.params.AUVParams`; every matrix is built
 below.
 
 State x (13,) = [p (3): world position of O, quat (4): unit quaternion [w, x, y, z] taking
@@ -29,7 +29,7 @@ body vectors to world, nu (6): body velocity [u, v, w, p, q, r] of O]:
   g = -(that).
 * tau = [X - X_u, Y - Y_u, Z - Z_u, 0, 0, N - N_u]: the body-frame thrust [X, Y, Z, N] minus
   the body-frame disturbance, both at O (the plants' convention, armftc/plants/base.py,
-  armftc/disturbances.py). The disturbance sees what a plant hands it: time, world position,
+  armftc/model/disturbances.py). The disturbance sees what a plant hands it: time, world position,
   yaw and nu4 = J(psi)^-1 eta_dot = [R_z(psi)^T [x_dot, y_dot], z_dot, psi_dot] with psi_dot
   the ZYX Euler yaw rate (on the 4-DOF model simply [u, v, w, r]).
 

@@ -17,14 +17,14 @@ import numpy as np
 import pytest
 
 import armftc
-from armftc.actuators import Thrusters, actuator_matrix
-from armftc.environment import (DEFAULT_SENSOR_SIGMA, Current, SensorNoise, parse_current,
+from armftc.vehicles.actuators import Thrusters, actuator_matrix
+from armftc.model.environment import (DEFAULT_SENSOR_SIGMA, Current, SensorNoise, parse_current,
                                 parse_sensor_noise)
-from armftc.params import AUVParams
+from armftc.model.params import AUVParams
 from armftc.plants.mujoco import MujocoPlant
 from armftc.plants.simplified import SimplifiedPlant
-from armftc.scenario import PlantOptions, helix_for, make_vehicle_plant
-from armftc.vehicle import Vehicle
+from armftc.sim.factory import PlantOptions, helix_for, make_vehicle_plant
+from armftc.vehicles.vehicle import Vehicle
 
 BLUE = "bluerov2-heavy"
 REF = helix_for(BLUE)
@@ -71,7 +71,7 @@ def test_preset_carries_the_cited_numbers(vehicle):
 
 def test_known_parameters_follow_the_preset():
     """phi_bar of the known controller is derived from the preset's 4-DOF model."""
-    from armftc.regressor import known_phi
+    from armftc.model.regressor import known_phi
     p = AUVParams.preset(BLUE)
     phi = known_phi(p)
     assert phi[0] == pytest.approx(13.5 + 6.36) and phi[1] == pytest.approx(13.5 + 7.12)
@@ -369,7 +369,7 @@ def test_bad_inputs_are_value_errors():
 
 def test_helix_cli_rejects_bad_effects(tmp_path):
     from armftc.apps.helix import main
-    from armftc.cli import run_main
+    from armftc.apps.cli import run_main
     out = tmp_path / "x.rrd"
     for argv in (["--vehicle", "alvin"], ["--current", "1,2"],
                  ["--actuators", "thrusters"],                       # the paper's has none

@@ -223,7 +223,7 @@ def test_replay_rebuilds_the_run_exactly(tmp_path):
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert "metrics identical to the campaign's row" in r.stdout
-    from armftc.recording import read_recording
+    from armftc.viz.recording import read_recording
     rec = read_recording(out / "run6.rrd")
     assert rec["error/x"]["times"][-1] == pytest.approx(0.29, abs=1e-9)
 
@@ -331,7 +331,7 @@ def test_stability_map_shares_and_pictures(tmp_path, failing_controllers):
 def test_campaign_recording_draws_each_run_in_its_outcome_colour(tmp_path, failing_controllers):
     from armftc.campaign.recording import OUTCOME_COLORS, run_entity, write_campaign_recording
     from armftc.campaign.run import PATH_PERIOD
-    from armftc.recording import read_recording
+    from armftc.viz.recording import read_recording
 
     table = _mixed_campaign(tmp_path, failing_controllers)
     rows = table.to_pylist()

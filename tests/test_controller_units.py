@@ -22,9 +22,9 @@ import pytest
 from armftc.controllers import (ARMFTC, CONTROLLERS, RISE, ARMFTCGains, Controller,
                                 KnownParameterFTC, RISEGains, State, load_object,
                                 make_controller, parse_gains)
-from armftc.params import AUVParams
-from armftc.references import ReferenceSample
-from armftc.regressor import known_phi
+from armftc.model.params import AUVParams
+from armftc.model.references import ReferenceSample
+from armftc.model.regressor import known_phi
 from paper_regressor import paper_Z  # the paper's printed entries, shared with the regressor tests
 
 RTOL = 1e-10

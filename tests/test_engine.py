@@ -1,4 +1,4 @@
-"""The compiled engine (armftc.engine, armftc.batch): the compiled loop against the Python
+"""The compiled engine (armftc.engine, armftc.sim.batch): the compiled loop against the Python
 loop, against the previous numpy implementation (tests/previous), batches against single
 runs, and the memory-bounding options against full runs."""
 
@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 
 import armftc
-from armftc.batch import BatchRun, simulate_batch
+from armftc.sim.batch import BatchRun, simulate_batch
 from armftc.controllers import make_controller
 from armftc.controllers.compiled import CompiledController
 from armftc.errors import SimulationDivergedError
-from armftc.metrics import compute_metrics
+from armftc.sim.metrics import compute_metrics
 
 ROOT = Path(__file__).resolve().parents[1]
 PLANTS = ("simplified", "mujoco-4dof", "mujoco")
@@ -187,7 +187,7 @@ def test_capsizing_runs_agree_until_the_capsize_and_capsize_at_the_same_time(con
     with OpenBLAS's Haswell kernels: docs/results.md). What must hold: the trajectories
     agree within the loop's round-off sensitivity over the first 15 s, and the capsize comes
     at the same control step."""
-    from armftc.outcome import classify
+    from armftc.sim.outcome import classify
     new, old = _run("mujoco", controller, 60.0), _previous("mujoco", controller, 60.0)
     assert _max_diff(new, old, 15000) <= _roundoff_bar("mujoco", controller, 15.0, new)
     a, b = classify(new), classify(old)
@@ -264,7 +264,7 @@ def test_online_metrics_equal_the_array_definition(controller, threshold):
 def test_a_decimated_run_classifies_like_the_full_run():
     """The capsize and the failure time come from the online record of every step, not
     from the kept rows (a row every 0.1 s would see the capsize up to 0.1 s late)."""
-    from armftc.outcome import classify
+    from armftc.sim.outcome import classify
     full = _run("mujoco", "armftc", 30.0)
     dec = _run("mujoco", "armftc", 30.0, decimation=100)
     a, b = classify(full), classify(dec)
@@ -348,7 +348,7 @@ class _Refusing(CompiledController):
 def test_a_law_status_stops_the_run_with_its_number(engine):
     """A nonzero status from a compiled law ends the run with a ValueError naming it, in the
     compiled loop as in the Python one, and the rows before it are kept."""
-    keep = armftc.runner.KeepResult()
+    keep = armftc.sim.runner.KeepResult()
     with pytest.raises(ValueError, match="status 7"):
         _run("mujoco", _Refusing(), 1.0, engine=engine, observers=[keep])
     assert keep.result.n == 50 and keep.result.t[49] == pytest.approx(0.049)

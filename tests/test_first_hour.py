@@ -268,7 +268,7 @@ def test_a_full_disk_while_recording_leaves_the_old_recording(tmp_path):
 def test_a_crash_in_the_controller_keeps_the_old_recording_and_the_partial_one(tmp_path):
     """A user's controller that raises half-way: the old helix.rrd stays, the run up to the
     crash is in helix.partial.rrd, readable, and the error is reported."""
-    from armftc.recording import read_recording
+    from armftc.viz.recording import read_recording
 
     (tmp_path / "boom.py").write_text(
         "class Boom:\n"
@@ -293,7 +293,7 @@ def test_a_crash_in_the_controller_keeps_the_old_recording_and_the_partial_one(t
 @pytest.mark.slow
 def test_record_worst_writes_a_new_file_and_leaves_the_campaign_recording(campaign):
     """Finding 3: ``record OUT --worst 1`` overwrote OUT/campaign.rrd (60 runs became 3)."""
-    from armftc.recording import read_recording
+    from armftc.viz.recording import read_recording
 
     work, out, _ = campaign
     own = _sha(out / "campaign.rrd")
@@ -379,7 +379,7 @@ def test_error_messages_keep_the_reason_and_name_the_option_typed(tmp_path, scri
     ["scenarios/robustness.py", "record"], ["scenarios/robustness.py", "summary"],
     ["benchmarks/bench_engine.py"], ["benchmarks/bench_campaign.py"],
     ["benchmarks/bench_logging.py"], ["benchmarks/bench_plant_step.py"],
-    ["-m", "armftc.engine.warmup"],
+    ["-m", "armftc.apps.warmup"],
 ])
 def test_help_texts_are_whole_sentences(command):
     """Finding 6: two --help texts ended mid-sentence. Each description paragraph must end
@@ -405,17 +405,17 @@ def test_the_compile_notice_tells_a_cold_cache_from_a_warm_one(tmp_path):
                                    "def f(x):\n    return 2 * x\n")
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"),
            "PYTHONPATH": f"{tmp_path}{os.pathsep}{ROOT}"}
-    script = ("import k; from armftc.engine.warmup import is_cached; "
+    script = ("import k; from armftc.apps.warmup import is_cached; "
               "print(is_cached(k.f)); k.f(1.0); print(is_cached(k.f))")
     first = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True,
                            text=True, timeout=120)
-    second = subprocess.run([sys.executable, "-c", "import k; from armftc.engine.warmup "
+    second = subprocess.run([sys.executable, "-c", "import k; from armftc.apps.warmup "
                              "import is_cached; print(is_cached(k.f))"], env=env,
                             capture_output=True, text=True, timeout=120)
     assert first.stdout.split() == ["False", "True"], first.stderr
     assert second.stdout.split() == ["True"], second.stderr
     notice = subprocess.run(
-        [sys.executable, "-c", "from armftc.engine.warmup import compile_notice; "
+        [sys.executable, "-c", "from armftc.apps.warmup import compile_notice; "
          "print(compile_notice())"], env=env, capture_output=True, text=True, timeout=120)
     assert notice.stdout.split() == ["True"], notice.stderr
     assert notice.stderr.strip().startswith("compiling the engine, once after installing")
@@ -483,9 +483,9 @@ def test_warmup_leaves_both_laws_loops_cached():
     """``armftc-warmup`` runs every built-in law on every plant, so both cached loops hold
     code for this CPU afterwards (quick when the suite has compiled them already)."""
     from armftc.engine import loop as L
-    from armftc.engine.warmup import is_cached
+    from armftc.apps.warmup import is_cached
 
-    r = subprocess.run([sys.executable, "-m", "armftc.engine.warmup", "--quiet"], cwd=ROOT,
+    r = subprocess.run([sys.executable, "-m", "armftc.apps.warmup", "--quiet"], cwd=ROOT,
                        capture_output=True, text=True, timeout=900)
     assert r.returncode == 0, r.stderr
     assert "the engine is compiled and cached" in r.stdout

@@ -21,10 +21,10 @@ import numpy as np
 import pytest
 
 from armftc.engine import effects as E
-from armftc.environment import Current
-from armftc.params import AUVParams
-from armftc.scenario import PlantOptions, make_vehicle_plant
-from armftc.vehicle import Vehicle
+from armftc.model.environment import Current
+from armftc.model.params import AUVParams
+from armftc.sim.factory import PlantOptions, make_vehicle_plant
+from armftc.vehicles.vehicle import Vehicle
 
 BLUE = "bluerov2-heavy"
 

@@ -1,4 +1,4 @@
-"""Metrics of a run (armftc.metrics) on hand-built results whose answers are known in closed
+"""Metrics of a run (armftc.sim.metrics) on hand-built results whose answers are known in closed
 form: RMS of sinusoids over whole periods, step errors, counted saturations, analytic sums.
 
 Every expected number below is derived in the comments from the synthetic input, never from
@@ -11,8 +11,8 @@ import math
 import numpy as np
 import pytest
 
-from armftc.metrics import AXES, compute_metrics, format_table, reaching_time
-from armftc.runner import SimulationResult
+from armftc.sim.metrics import AXES, compute_metrics, format_table, reaching_time
+from armftc.sim.runner import SimulationResult
 
 KEYS = {"plant", "controller", "duration_s", "dt_s", "control_dt_s", "rms_error",
         "rms_error_tail", "max_abs_error", "reaching_time_s", "reach_threshold",

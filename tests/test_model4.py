@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import armftc
-from armftc import model4
-from armftc.kinematics import J, J_dot, J_inv
+from armftc.model import model4
+from armftc.model.kinematics import J, J_dot, J_inv
 from armftc.plants import SimplifiedPlant
 
 P = armftc.AUVParams()

@@ -9,8 +9,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from armftc.assets import MODELS_DIR, model_path
-from armftc.params import AUVParams
+from armftc.vehicles.assets import MODELS_DIR, model_path
+from armftc.model.params import AUVParams
 from armftc.plants.mujoco import MujocoPlant
 
 MODELS = {"auv.xml": 6, "auv_4dof.xml": 4}

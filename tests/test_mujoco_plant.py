@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 import armftc
-from armftc import model4
+from armftc.model import model4
 from armftc.errors import SimulationDivergedError
-from armftc.hydrodynamics import Hydrodynamics, kinetic_energy
-from armftc.kinematics import J_dot, J_inv
-from armftc.params import DOF4, AUVParams
+from armftc.model.hydrodynamics import Hydrodynamics, kinetic_energy
+from armftc.model.kinematics import J_dot, J_inv
+from armftc.model.params import DOF4, AUVParams
 from armftc.plants.mujoco import MujocoPlant
 from armftc.plants.simplified import SimplifiedPlant
 

@@ -12,13 +12,13 @@ import re
 import numpy as np
 import pytest
 
-from armftc.actuators import Thrusters
-from armftc.environment import (DEFAULT_SENSOR_SIGMA, parse_current, parse_sensor_noise)
-from armftc.hydrodynamics import Hydrodynamics
-from armftc.params import AUVParams
+from armftc.vehicles.actuators import Thrusters
+from armftc.model.environment import (DEFAULT_SENSOR_SIGMA, parse_current, parse_sensor_noise)
+from armftc.model.hydrodynamics import Hydrodynamics
+from armftc.model.params import AUVParams
 from armftc.plants.base import Plant
-from armftc.scenario import PlantOptions, make_vehicle_plant
-from armftc.vehicle import Vehicle
+from armftc.sim.factory import PlantOptions, make_vehicle_plant
+from armftc.vehicles.vehicle import Vehicle
 
 BLUE = "bluerov2-heavy"
 
@@ -219,8 +219,8 @@ def test_make_vehicle_plant_uses_the_given_model_and_its_thrusters(tmp_path, pla
     BlueROV2's with the thrust limits halved), not the preset's: the 6-DOF plant's, and the
     simplified plant's, which allocates through the 6-DOF model's thrusters."""
     from pathlib import Path
-    import armftc.vehicle
-    src = Path(armftc.vehicle.model_path("bluerov2_heavy.xml")).parent
+    import armftc.vehicles.vehicle
+    src = Path(armftc.vehicles.vehicle.model_path("bluerov2_heavy.xml")).parent
     for f in src.glob("*.xml"):
         text = f.read_text()
         if f.name == "bluerov2_actuators.xml":
@@ -236,7 +236,7 @@ def test_make_vehicle_plant_uses_the_given_model_and_its_thrusters(tmp_path, pla
     np.testing.assert_array_equal(plant.thrusters.hi, 25.75)
     np.testing.assert_array_equal(plant.thrusters.lo, -20.1)
     # the batch engine's factory builds the same plant
-    from armftc.batch import _plant_factory
+    from armftc.sim.batch import _plant_factory
     other = _plant_factory(plant_name, AUVParams.preset(BLUE), 1e-3, None, opts)(
         AUVParams.preset(BLUE))
     np.testing.assert_array_equal(other.thrusters.hi, 25.75)
@@ -265,7 +265,7 @@ def test_online_metrics_are_the_definitions_of_the_sums():
     the 4 steps, the tail over the steps of the planned second half it reached (step 3
     only), the saturation share of the 4 steps, the effort sum times dt, the reaching
     time one step after the last step above the threshold (step 1), from t0."""
-    from armftc.metrics import online_metrics
+    from armftc.sim.metrics import online_metrics
     acc = _acc(sum_e2=[4.0, 16.0, 36.0, 64.0], tail_e2=[9.0, 1.0, 0.25, 4.0],
                max_e=[1.5, 2.5, 3.5, 4.5], sat=[1.0, 2.0, 0.0, 4.0],
                effort=[2.0, 4.0, 6.0, 8.0], max_rp=[0.1, 0.2], last_above=1.0)
@@ -296,7 +296,7 @@ def test_online_metrics_edge_cases():
     """Above the threshold at the last step, or a non-finite s: no reaching time; a run
     stopped before the planned second half: no tail (NaN); no step at all: NaN RMS and
     None for the per-step maxima and shares."""
-    from armftc.metrics import online_metrics
+    from armftc.sim.metrics import online_metrics
     m = online_metrics(_result(), _acc(last_above=3.0), 4, 6, t0=0.0, wall_time=1.0)
     assert m["reaching_time_s"] is None
     m = online_metrics(_result(), _acc(last_above=2.0, s_finite=0.0), 4, 6, t0=0.0,
@@ -395,9 +395,9 @@ def test_a_single_actuators_force_joins_the_coupled_solve(tmp_path):
     by an affine bias) on the ideal actuator: MuJoCo applies that force, and the coupled
     solve includes it, so MuJoCo's qacc still equals the solved one."""
     from pathlib import Path
-    import armftc.vehicle
+    import armftc.vehicles.vehicle
     from armftc.plants.mujoco import MujocoPlant
-    src = Path(armftc.vehicle.model_path("bluerov2_heavy.xml")).parent
+    src = Path(armftc.vehicles.vehicle.model_path("bluerov2_heavy.xml")).parent
     for f in src.glob("*.xml"):
         text = f.read_text()
         if f.name == "bluerov2_actuators.xml":
@@ -417,7 +417,7 @@ def test_a_single_actuators_force_joins_the_coupled_solve(tmp_path):
 
 
 def test_sensor_noise_keeps_the_checked_tuples_and_names_the_field():
-    from armftc.environment import SensorNoise
+    from armftc.model.environment import SensorNoise
     n = SensorNoise(sigma=np.full(8, 0.5), bias=[1] * 8)
     assert n.sigma == (0.5,) * 8 and type(n.sigma) is tuple
     assert n.bias == (1.0,) * 8 and type(n.bias) is tuple and type(n.bias[0]) is float
@@ -430,8 +430,8 @@ def test_sensor_noise_keeps_the_checked_tuples_and_names_the_field():
 
 def _models_copy(tmp_path, edit):
     from pathlib import Path
-    import armftc.vehicle
-    src = Path(armftc.vehicle.model_path("bluerov2_heavy.xml")).parent
+    import armftc.vehicles.vehicle
+    src = Path(armftc.vehicles.vehicle.model_path("bluerov2_heavy.xml")).parent
     for f in src.glob("*.xml"):
         (tmp_path / f.name).write_text(edit(f.name, f.read_text()))
     return tmp_path / "bluerov2_heavy.xml"
@@ -451,7 +451,7 @@ def test_thrusters_with_different_lags_are_rejected(tmp_path):
 def test_a_python_disturbance_with_thrusters_alone_is_refused():
     """The Python-disturbance path of the RK4 plant has neither thrusters nor a current:
     either one alone is refused (not silently run on the ideal actuator)."""
-    from armftc.environment import Current
+    from armftc.model.environment import Current
     from armftc.plants.simplified import SimplifiedPlant
     th = Thrusters.from_vehicle(Vehicle.preset(BLUE))
     for kw in (dict(thrusters=th), dict(current=Current((0.1, 0.0, 0.0)))):
@@ -489,7 +489,7 @@ def test_reset_clears_the_thrusters_set_points_and_thrusts(plant_name):
 
 
 def test_current_keeps_the_checked_velocity_and_accepts_short_time_constants():
-    from armftc.environment import Current
+    from armftc.model.environment import Current
     from armftc.plants.simplified import SimplifiedPlant
     c = Current(velocity=[1, 0, 0], time_constant=0.5, sigma=0.1)
     assert c.velocity == (1.0, 0.0, 0.0) and type(c.velocity) is tuple

@@ -16,14 +16,14 @@ import pytest
 
 import armftc
 import armftc.plants
-from armftc import model4
-from armftc.disturbances import NoDisturbance, PaperDisturbance, make_disturbance
+from armftc.model import model4
+from armftc.model.disturbances import NoDisturbance, PaperDisturbance, make_disturbance
 from armftc.errors import SimulationDivergedError
-from armftc.kinematics import J, J_dot, J_inv, body_to_world, unwrap_angle, world_to_body
-from armftc.params import AUVParams
+from armftc.model.kinematics import J, J_dot, J_inv, body_to_world, unwrap_angle, world_to_body
+from armftc.model.params import AUVParams
 from armftc.plants import PLANTS, Plant, SimplifiedPlant, make_plant
 from armftc.plants.base import as_vector, check_dt
-from armftc.references import Constant, Helix, ReferenceSample
+from armftc.model.references import Constant, Helix, ReferenceSample
 
 # m4 = mass + added mass: [3+1, 3+4, 3+9, I_z + N_rdot = 7+11] = [4, 7, 12, 18]
 # roll/pitch entries (99, 98, 97, 96) are not in the 4-DOF model
@@ -42,7 +42,7 @@ def test_test_parameters_are_what_the_comments_say():
 
 
 def _rot(psi):
-    """J(psi) written out here, independently of armftc.kinematics."""
+    """J(psi) written out here, independently of armftc.model.kinematics."""
     c, s = math.cos(psi), math.sin(psi)
     return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
 
@@ -341,8 +341,8 @@ class _MidpointPlant(SimplifiedPlant):
     """RK2 (midpoint rule): a plant with the second-order error the test must detect."""
 
     def _deriv(self, t, eta, q, tau):
-        from armftc import model4
-        from armftc.kinematics import body_to_world
+        from armftc.model import model4
+        from armftc.model.kinematics import body_to_world
         tau_u = self.disturbance_force(t, eta, q)
         return body_to_world(eta[3], q), model4.acceleration(self.params, q, tau, tau_u), tau_u
 
@@ -716,7 +716,7 @@ def test_replace_params_reaches_the_plant():
 def test_kinematics_compute_in_double_precision_for_single_precision_input():
     """float32 angles and vectors (from a sensor driver, say) give the same bits as their
     float64 values: the trigonometry and products run in double precision."""
-    from armftc.kinematics import J, J_dot, body_to_world, world_to_body
+    from armftc.model.kinematics import J, J_dot, body_to_world, world_to_body
 
     rng = np.random.default_rng(32)
     psi32 = rng.uniform(-4, 4, 7).astype(np.float32)

@@ -1,4 +1,4 @@
-"""The outcome class of a run (armftc.outcome): hand-built results whose class is known from
+"""The outcome class of a run (armftc.sim.outcome): hand-built results whose class is known from
 their construction, a forced divergence and forced capsizes on the real plants, and the
 line ``helix.py`` prints."""
 
@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 import armftc
-from armftc.metrics import compute_metrics
-from armftc.outcome import (CAPSIZE_HINT, OUTCOMES, Outcome, OutcomeThresholds, classify)
-from armftc.runner import SimulationResult
+from armftc.sim.metrics import compute_metrics
+from armftc.sim.outcome import (CAPSIZE_HINT, OUTCOMES, Outcome, OutcomeThresholds, classify)
+from armftc.sim.runner import SimulationResult
 
 ROOT = Path(__file__).resolve().parents[1]
 HELIX = ROOT / "scenarios" / "helix.py"
@@ -322,7 +322,7 @@ def test_known_controller_tracks_on_the_simplified_plant():
 
 
 def test_logger_writes_the_outcome_into_the_recording(tmp_path, strict_rerun):
-    from armftc.recording import METRICS, RerunLogger, open_recording, read_recording
+    from armftc.viz.recording import METRICS, RerunLogger, open_recording, read_recording
 
     path = tmp_path / "run.rrd"
     rec = open_recording(path)

@@ -12,7 +12,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 import armftc
-from armftc.recording import (ACTUAL_PATH, ATTITUDE, CAMERA, CONTROLLER, DESIRED_PATH,
+from armftc.viz.recording import (ACTUAL_PATH, ATTITUDE, CAMERA, CONTROLLER, DESIRED_PATH,
                               DISTURBANCE, ERROR, ERROR_MESSAGE, METRICS, S_NORM, THRUST,
                               VEHICLE, RerunLogger, make_blueprint, open_recording,
                               read_recording)
@@ -311,7 +311,7 @@ def test_rerun_cli_verifies_file(tmp_path):
 def test_progress_line(tmp_path):
     import io
 
-    from armftc.progress import Progress
+    from armftc.sim.progress import Progress
     out = io.StringIO()
     with pytest.raises(RuntimeError):
         armftc.simulate(armftc.SimplifiedPlant(dt=DT), PD(), armftc.Helix(), 0.2,
@@ -327,8 +327,8 @@ def test_progress_line(tmp_path):
 def test_hull_shapes_are_the_vehicles_visible_geoms(tmp_path):
     """Every visible geom of the body, in the body frame, with its own size and colour; a
     different hull gives different shapes."""
-    from armftc.shapes import hull_shapes
-    from armftc.vehicle import Vehicle
+    from armftc.viz.shapes import hull_shapes
+    from armftc.vehicles.vehicle import Vehicle
     from test_rendering import red_hull_model
 
     default = Vehicle.load()

@@ -17,13 +17,13 @@ import rerun.blueprint as rrb
 
 import armftc
 from armftc.controllers import make_controller
-from armftc.environment import SensorNoise
-from armftc.recording import (ACHIEVED, ALLOCATION_SCALE, CURRENT, CURRENT_ARROW,
+from armftc.model.environment import SensorNoise
+from armftc.viz.recording import (ACHIEVED, ALLOCATION_SCALE, CURRENT, CURRENT_ARROW,
                               CURRENT_ARROW_LIFT, CURRENT_ARROW_SCALE, ERROR, POSE, SEEN,
                               SEEN_PATH, THRUST, THRUST_ARROW_SCALE, THRUSTER_ARROWS,
                               THRUSTERS, WRENCH_AXES, RerunLogger, effects_layout,
                               make_blueprint, open_recording, read_recording)
-from armftc.scenario import PlantOptions, helix_for, make_vehicle_plant
+from armftc.sim.factory import PlantOptions, helix_for, make_vehicle_plant
 
 pytestmark = [pytest.mark.usefixtures("strict_rerun"), pytest.mark.slow]
 

@@ -26,8 +26,8 @@ from reference6dof import (
     rotation_angle,
 )
 
-from armftc.hydrodynamics import AddedMassCoupling, Hydrodynamics, kinetic_energy
-from armftc.params import AUVParams
+from armftc.model.hydrodynamics import AddedMassCoupling, Hydrodynamics, kinetic_energy
+from armftc.model.params import AUVParams
 from armftc.plants.mujoco import MujocoPlant
 
 # Default vehicle (neutral, CG 6.1 cm straight below the origin) and one where all six entries

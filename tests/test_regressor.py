@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import armftc
-from armftc.model4 import transformed_model
-from armftc.regressor import heave_cross_fit, known_phi, regressor
+from armftc.model.model4 import transformed_model
+from armftc.model.regressor import heave_cross_fit, known_phi, regressor
 
 
 def _random_states(n, seed):

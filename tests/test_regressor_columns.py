@@ -5,7 +5,7 @@ parameter by parameter against the transformed model.
    entries is kept nearly verbatim in tests/paper_regressor.py and evaluated by a tiny
    interpreter there; every other entry must be 0. This pins even the columns whose phi_bar entry is 0 (z1,4 and
    z4,30), which no Z phi_bar identity can constrain.
-2. The transformed model M* eta_ddot_r + F*(q) eta_dot_r + g* (armftc.model4, tested
+2. The transformed model M* eta_ddot_r + F*(q) eta_dot_r + g* (armftc.model.model4, tested
    elsewhere against the body-frame model) is linear in m11, m22, m33, m44, d1..d4 and k1, k2,
    k4; raising one of them by 1 must change Z known_phi by that parameter's share of the model.
 
@@ -21,9 +21,9 @@ import math
 import numpy as np
 import pytest
 
-from armftc.model4 import transformed_model
-from armftc.params import AUVParams
-from armftc.regressor import N_PARAMS, heave_cross_fit, known_phi, regressor
+from armftc.model.model4 import transformed_model
+from armftc.model.params import AUVParams
+from armftc.model.regressor import N_PARAMS, heave_cross_fit, known_phi, regressor
 from paper_regressor import PAPER, evaluate
 
 

@@ -15,16 +15,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from armftc.gl import configure_gl
-from armftc.rendering import frame_count, frame_times
+from armftc.viz.gl import configure_gl
+from armftc.viz.rendering import frame_count, frame_times
 
 BACKEND = configure_gl()  # before anything imports mujoco in this module's tests
 
 import armftc  # noqa: E402
-from armftc.recording import CAMERA, open_recording, read_video_stream  # noqa: E402
-from armftc.rendering import FrameRenderer  # noqa: E402
-from armftc.vehicle import Vehicle  # noqa: E402
-from armftc.video import decode_samples, is_keyframe  # noqa: E402
+from armftc.viz.recording import CAMERA, open_recording, read_video_stream  # noqa: E402
+from armftc.viz.rendering import FrameRenderer  # noqa: E402
+from armftc.vehicles.vehicle import Vehicle  # noqa: E402
+from armftc.viz.video import decode_samples, is_keyframe  # noqa: E402
 
 # CI installs Mesa and sets ARMFTC_REQUIRE_GL=1, so that a broken GL fails instead of skipping.
 if BACKEND is None and os.environ.get("ARMFTC_REQUIRE_GL") == "1":
@@ -76,7 +76,7 @@ def red_hull_model(path: Path) -> Path:
     one self-contained MJCF file."""
     import mujoco
 
-    spec = mujoco.MjSpec.from_file(str(armftc.assets.model_path("auv.xml")))
+    spec = mujoco.MjSpec.from_file(str(armftc.vehicles.assets.model_path("auv.xml")))
     spec.geom("hull").rgba = [1.0, 0.0, 0.0, 1.0]
     body = spec.body("auv")
     dome = body.add_geom(name="sonar_dome", type=mujoco.mjtGeom.mjGEOM_SPHERE,
@@ -264,9 +264,9 @@ def _child(code: str, **env) -> dict:
 
 _RUN = """
     import json, numpy as np, armftc
-    from armftc.gl import configure_gl
+    from armftc.viz.gl import configure_gl
     backend = configure_gl()
-    from armftc.rendering import FrameRenderer, RenderingUnavailableError
+    from armftc.viz.rendering import FrameRenderer, RenderingUnavailableError
     fr = FrameRenderer(rate=10, width=32, height=24, workers=1)
     ref = armftc.Helix()
     ctl = type("Zero", (), {"reset": lambda s: None,

@@ -98,8 +98,8 @@ def test_model_option_reaches_the_plant_the_hull_and_the_frames(tmp_path):
     sphere) and the frames show its red hull."""
     from test_rendering import BACKEND, red_fraction, red_hull_model
 
-    from armftc.recording import read_recording, read_video_stream
-    from armftc.video import decode_samples
+    from armftc.viz.recording import read_recording, read_video_stream
+    from armftc.viz.video import decode_samples
 
     red = red_hull_model(tmp_path / "red.xml")
     args = ["--model", "red.xml", "--duration", "0.5", "--fps", "10", "--width", "160",
@@ -124,7 +124,7 @@ def test_ctrl_c_leaves_a_readable_recording(tmp_path):
     signal sent to the calling process before it returns, so KeyboardInterrupt is raised in
     that very call, before the row at t_stop is recorded). The partial recording goes beside
     the target (int.partial.rrd); an existing int.rrd stays as it was, byte for byte."""
-    from armftc.recording import read_recording
+    from armftc.viz.recording import read_recording
 
     t_stop, dt = 0.5, 1e-3
     (tmp_path / "stopper.py").write_text(
@@ -202,7 +202,7 @@ def test_readme_quick_start_from_a_fresh_clone(tmp_path):
                        capture_output=True, text=True, timeout=900)
     assert r.returncode == 0, r.stderr[-2000:]
     assert "mujoco" in r.stdout and "armftc" in r.stdout and "rerun helix.rrd" in r.stdout
-    from armftc.recording import read_recording
+    from armftc.viz.recording import read_recording
     content = read_recording(clone / "helix.rrd")
     assert content["error/x"]["times"][-1] == pytest.approx(60.0, abs=0.02)
     assert len(content["camera/chase"]["times"]) == 1800

@@ -10,7 +10,7 @@ import pytest
 
 import armftc
 from armftc.controllers import ARMFTC, RISE, Controller, KnownParameterFTC
-from armftc.runner import controller_telemetry
+from armftc.sim.runner import controller_telemetry
 
 DT = 1e-3
 

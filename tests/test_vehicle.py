@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 import armftc
-from armftc.assets import MODELS_DIR, model_path
-from armftc.params import AUVParams
+from armftc.vehicles.assets import MODELS_DIR, model_path
+from armftc.model.params import AUVParams
 from armftc.plants.mujoco import MujocoPlant
-from armftc.vehicle import Vehicle
+from armftc.vehicles.vehicle import Vehicle
 
 
 def _quat(roll, pitch, yaw):
@@ -108,7 +108,7 @@ def test_bad_input(tmp_path):
 def test_a_compiler_error_without_text_is_named_by_its_type(monkeypatch):
     import types
 
-    import armftc.vehicle as vehicle_module
+    import armftc.vehicles.vehicle as vehicle_module
 
     def fail(path):
         raise ValueError("")

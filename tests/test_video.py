@@ -10,8 +10,8 @@ import pytest
 
 av = pytest.importorskip("av")
 
-from armftc.recording import TIMELINE, read_recording  # noqa: E402
-from armftc.video import (H264Encoder, encode_segment, is_keyframe, log_video_stream,  # noqa: E402
+from armftc.viz.recording import TIMELINE, read_recording  # noqa: E402
+from armftc.viz.video import (H264Encoder, encode_segment, is_keyframe, log_video_stream,  # noqa: E402
                           nal_unit_types, write_mp4)
 
 W, H, FPS = 160, 120, 20

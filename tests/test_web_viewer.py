@@ -16,17 +16,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from armftc.gl import configure_gl
+from armftc.viz.gl import configure_gl
 
 BACKEND = configure_gl()  # before anything imports mujoco
 
 import armftc  # noqa: E402
-from armftc.recording import (ERROR, CAMERA, METRICS, RerunLogger, TIMELINE,  # noqa: E402
+from armftc.viz.recording import (ERROR, CAMERA, METRICS, RerunLogger, TIMELINE,  # noqa: E402
                               make_blueprint, open_recording, read_recording,
                               read_video_stream)
-from armftc.rendering import FrameRenderer  # noqa: E402
-from armftc.runner import controller_telemetry  # noqa: E402
-from armftc.video import decode_samples  # noqa: E402
+from armftc.viz.rendering import FrameRenderer  # noqa: E402
+from armftc.sim.runner import controller_telemetry  # noqa: E402
+from armftc.viz.video import decode_samples  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 _spec = importlib.util.spec_from_file_location("web_viewer", ROOT / "tools" / "web_viewer.py")
@@ -52,7 +52,7 @@ RECORDING_ID = "web-viewer-test"
 APP = "armftc_test"
 W, H = 320, 240                 # the chase camera's frames
 VIEWPORT = (1280, 800)
-# the series colours the blueprint gives tracking error x, y, z, psi (armftc.recording)
+# the series colours the blueprint gives tracking error x, y, z, psi (armftc.viz.recording)
 AXIS_COLORS = [(230, 60, 60), (60, 180, 75), (60, 110, 230), (200, 120, 230)]
 
 

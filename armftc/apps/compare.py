@@ -6,7 +6,7 @@
     armftc-compare --vehicles bluerov2-heavy --actuators ideal thrusters \
                    --currents 0,0,0 0.2,0,0 --roll-pitch-hold
 
-Runs each vehicle's helix (armftc.scenario.HELICES; the paper's with its disturbance unless
+Runs each vehicle's helix (armftc.sim.factory.HELICES; the paper's with its disturbance unless
 --disturbance none) for each (vehicle, actuators, current, plant, controller), in parallel
 processes, and prints one metrics row per run, with the largest roll and pitch on the 6-DOF
 plant. The simulations are deterministic: the same arguments give the same numbers (wall
@@ -24,9 +24,9 @@ import os
 import sys
 from pathlib import Path
 
-from armftc.cli import positive_float, positive_int, run_main
-from armftc.params import PRESETS
-from armftc.scenario import ACTUATORS
+from armftc.apps.cli import positive_float, positive_int, run_main
+from armftc.model.params import PRESETS
+from armftc.sim.factory import ACTUATORS
 
 PLANTS = ("simplified", "mujoco-4dof", "mujoco")
 CONTROLLERS = ("known", "armftc", "rise")
@@ -49,7 +49,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="ocean currents to compare, world frame, m/s (default: still)")
     parser.add_argument("--roll-pitch-hold", action="store_true",
                         help="with thrusters: hold roll and pitch level (PD, "
-                             "armftc.scenario.DEFAULT_HOLD)")
+                             "armftc.sim.factory.DEFAULT_HOLD)")
     parser.add_argument("--jobs", type=positive_int, default=min(4, os.cpu_count() or 1))
     parser.add_argument("--json", type=Path, default=None, help="write all metrics here")
     args = parser.parse_args(argv)
@@ -57,9 +57,9 @@ def main(argv: list[str] | None = None) -> int:
     from armftc.campaign.execute import run_campaign
     from armftc.campaign.spec import CampaignSpec
     from armftc.controllers import make_controller
-    from armftc.engine.warmup import compile_notice
-    from armftc.environment import parse_current
-    from armftc.metrics import format_table
+    from armftc.apps.warmup import compile_notice
+    from armftc.model.environment import parse_current
+    from armftc.sim.metrics import format_table
     from armftc.outputs import check_output_file, write_text
 
     if args.json is not None:

@@ -17,7 +17,7 @@ import json
 import sys
 from pathlib import Path
 
-from armftc.cli import positive_float, run_main
+from armftc.apps.cli import positive_float, run_main
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -34,11 +34,11 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     import armftc
-    from armftc import figures
+    from armftc.viz import figures
     from armftc.controllers import make_controller
-    from armftc.metrics import format_table
+    from armftc.sim.metrics import format_table
 
-    from armftc.engine.warmup import compile_notice
+    from armftc.apps.warmup import compile_notice
     from armftc.outputs import Outputs, check_output_dir
 
     check_output_dir(args.out, "--out")

@@ -8,7 +8,7 @@
 
 Writes a Rerun recording (default helix.rrd; replay with ``rerun helix.rrd``), prints a
 metrics table and the run's outcome in one line (tracked, degraded, capsized, diverged;
-:mod:`armftc.outcome`), and optionally a JSON file of the metrics with the outcome
+:mod:`armftc.sim.outcome`), and optionally a JSON file of the metrics with the outcome
 (``--metrics``).
 """
 
@@ -20,10 +20,10 @@ import sys
 from pathlib import Path
 from types import SimpleNamespace
 
-from armftc.params import PRESETS
-from armftc.scenario import ACTUATORS, DEFAULT_HOLD
+from armftc.model.params import PRESETS
+from armftc.sim.factory import ACTUATORS, DEFAULT_HOLD
 from armftc.outputs import close_recording
-from armftc.cli import nonnegative_float, nonnegative_int, positive_float, positive_int, \
+from armftc.apps.cli import nonnegative_float, nonnegative_int, positive_float, positive_int, \
     prog_name, run_main
 
 PLANTS = ("simplified", "mujoco-4dof", "mujoco")
@@ -114,7 +114,7 @@ WINDOW_ROWS = 20_000
 
 
 def main(argv: list[str] | None = None) -> int:
-    from armftc.rendering import RenderingUnavailableError
+    from armftc.viz.rendering import RenderingUnavailableError
 
     try:
         return _main(argv)
@@ -144,20 +144,20 @@ def _main(argv: list[str] | None) -> int:
             if path == path2:
                 raise ValueError(f"{flag} and {other} name the same file {str(path)!r}")
 
-    from armftc.gl import configure_gl
+    from armftc.viz.gl import configure_gl
     configure_gl()  # before anything imports mujoco: MUJOCO_GL=egl unless the user chose
 
     import numpy as np
 
     import armftc
     from armftc.controllers import make_controller, parse_gains
-    from armftc.metrics import format_table
-    from armftc.outcome import classify
-    from armftc.runner import controller_telemetry
-    from armftc.vehicle import Vehicle
+    from armftc.sim.metrics import format_table
+    from armftc.sim.outcome import classify
+    from armftc.sim.runner import controller_telemetry
+    from armftc.vehicles.vehicle import Vehicle
 
-    from armftc.environment import parse_current, parse_sensor_noise
-    from armftc.scenario import PlantOptions, helix_for, make_vehicle_plant
+    from armftc.model.environment import parse_current, parse_sensor_noise
+    from armftc.sim.factory import PlantOptions, helix_for, make_vehicle_plant
 
     params = armftc.AUVParams.preset(args.vehicle)
     if args.disturbance is None:
@@ -185,14 +185,14 @@ def _main(argv: list[str] | None) -> int:
     if args.initial_noise > 0:
         eta0 = eta0 + np.random.default_rng(args.seed).normal(0.0, args.initial_noise, 4)
     control_dt = args.dt if args.control_dt is None else args.control_dt
-    armftc.runner.control_steps(control_dt, args.dt)  # validate before opening a recording
+    armftc.sim.runner.control_steps(control_dt, args.dt)  # validate before opening a recording
     telemetry = controller_telemetry(controller)
 
     import rerun as rr
 
-    from armftc.progress import Progress
-    from armftc.recording import RerunLogger, effects_layout, make_blueprint
-    from armftc.rendering import FrameRenderer
+    from armftc.sim.progress import Progress
+    from armftc.viz.recording import RerunLogger, effects_layout, make_blueprint
+    from armftc.viz.rendering import FrameRenderer
 
     from armftc.outputs import Outputs
 
@@ -271,10 +271,10 @@ def _fly(args, run, target, outputs, rec) -> int:
     import rerun as rr
 
     import armftc
-    from armftc.engine.warmup import compile_notice
-    from armftc.metrics import format_table
-    from armftc.outcome import classify
-    from armftc.progress import Progress
+    from armftc.apps.warmup import compile_notice
+    from armftc.sim.metrics import format_table
+    from armftc.sim.outcome import classify
+    from armftc.sim.progress import Progress
 
     plant, controller, logger, renderer = run.plant, run.controller, run.logger, run.renderer
     options, noise, vehicle = run.options, run.noise, run.vehicle
@@ -361,7 +361,7 @@ def _pair(flag: str, text: str) -> tuple[float, float]:
 
 def _model_arg(model: Path | None):
     """``--model``: a file that exists as given is the user's; otherwise the name goes to
-    :func:`armftc.assets.model_path` (a bare name is one of the package's models)."""
+    :func:`armftc.vehicles.assets.model_path` (a bare name is one of the package's models)."""
     if model is None:
         return None
     return model.resolve() if model.is_file() else model

@@ -21,7 +21,7 @@ import sys
 import textwrap
 from pathlib import Path
 
-from armftc.cli import command_name, first_paragraph, nonnegative_int, positive_float, \
+from armftc.apps.cli import command_name, first_paragraph, nonnegative_int, positive_float, \
     positive_int, prog_name, run_main
 
 #: the subcommands, with what each does (the first word of argv picks one; anything else is
@@ -102,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from armftc.campaign.execute import load_results, run_campaign
     from armftc.campaign.summary import summarize, summary_markdown
-    from armftc.engine.warmup import compile_notice
+    from armftc.apps.warmup import compile_notice
 
     bar = None if args.quiet else _Bar(spec.n_runs)
     print(f"campaign {spec.name!r}: {spec.n_runs} runs ({spec.n_points} grid points x "
@@ -220,7 +220,7 @@ def _replay(argv) -> int:
     p.add_argument("--render", action="store_true", help="with chase-camera frames")
     args = p.parse_args(argv)
 
-    from armftc.gl import configure_gl
+    from armftc.viz.gl import configure_gl
     if args.render:
         configure_gl()
 
@@ -228,9 +228,9 @@ def _replay(argv) -> int:
     from armftc.campaign.execute import load_results, read_manifest
     from armftc.campaign.run import WALL_KEYS, KeepResult, build_run
     from armftc.campaign.spec import CampaignSpec
-    from armftc.outcome import classify
-    from armftc.recording import RerunLogger, effects_layout, make_blueprint, open_recording
-    from armftc.runner import controller_telemetry
+    from armftc.sim.outcome import classify
+    from armftc.viz.recording import RerunLogger, effects_layout, make_blueprint, open_recording
+    from armftc.sim.runner import controller_telemetry
 
     from armftc.outputs import check_output_file, close_recording, replacing
 
@@ -246,7 +246,7 @@ def _replay(argv) -> int:
     observers = [keep, RerunLogger(decimation=10, reference=setup.reference, vehicle=vehicle,
                                    thresholds=spec.thresholds())]
     if args.render:
-        from armftc.rendering import FrameRenderer
+        from armftc.viz.rendering import FrameRenderer
         observers.append(FrameRenderer(vehicle=vehicle, required=True))
     error = None
     # the recording goes to a temporary file, renamed over --save when the run has ended (a

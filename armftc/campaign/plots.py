@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from armftc.outcome import OUTCOMES
+from armftc.sim.outcome import OUTCOMES
 
 __all__ = ["plot_tail_errors", "plot_outcome_vs_level", "plot_stability_map", "swept_factors",
            "tracked_share", "plot_all"]

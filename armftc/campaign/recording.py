@@ -60,7 +60,7 @@ def write_campaign_recording(out: str | Path, path: str | Path | None = None, *,
 
     from armftc.campaign.execute import load_results, read_manifest
     from armftc.campaign.spec import CampaignSpec
-    from armftc.recording import TIMELINE, open_recording
+    from armftc.viz.recording import TIMELINE, open_recording
 
     out = Path(out)
     spec = CampaignSpec.from_dict(read_manifest(out)["spec"])

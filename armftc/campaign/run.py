@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 from armftc.campaign.spec import CampaignSpec, RunSpec
-from armftc.runner import KeepResult
+from armftc.sim.runner import KeepResult
 
 __all__ = ["RunSetup", "build_run", "run_one", "run_chunk", "KeepResult", "row_columns",
            "METRIC_COLUMNS", "WALL_KEYS", "decimation_of"]
@@ -64,7 +64,7 @@ def build_run(spec: CampaignSpec, index: int, *, plant: bool = True) -> RunSetup
     if not plant:
         plant = None
     else:
-        from armftc.scenario import make_vehicle_plant
+        from armftc.sim.factory import make_vehicle_plant
         # the vehicle also for the simplified plant: the recording and the frames draw it
         plant, vehicle = make_vehicle_plant(plant_name, drawn.params, dt=spec.dt,
                                             options=spec.plant_options(f))
@@ -146,10 +146,10 @@ def run_one(spec: CampaignSpec, index: int) -> dict:
 
 def run_chunk(spec: CampaignSpec, indices, *, threads: int = 1) -> list[dict]:
     """The results rows of runs ``indices`` of ``spec``, in that order, simulated as one
-    batch per plant (:func:`armftc.batch.simulate_batch` on ``threads`` threads). A run that
+    batch per plant (:func:`armftc.sim.batch.simulate_batch` on ``threads`` threads). A run that
     diverges or raises is a row with that outcome (KeyboardInterrupt and SystemExit still
     propagate)."""
-    from armftc.batch import BatchRun, simulate_batch
+    from armftc.sim.batch import BatchRun, simulate_batch
 
     rows, groups = {}, {}
     for index in indices:
@@ -181,7 +181,7 @@ def run_chunk(spec: CampaignSpec, indices, *, threads: int = 1) -> list[dict]:
 
 
 def _finish_row(spec, row, result, error, setup, wall_s) -> dict:
-    from armftc.outcome import classify
+    from armftc.sim.outcome import classify
 
     for k in _drawn_values(spec):
         row.setdefault(f"drawn_{k}", math.nan)

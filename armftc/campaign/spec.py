@@ -22,7 +22,7 @@ A spec (TOML, read with the standard library's ``tomllib``)::
     mass = {relative = 0.2}
     added_mass = {relative = 0.2}
 
-    [outcome]              # thresholds of the outcome classes (armftc.outcome)
+    [outcome]              # thresholds of the outcome classes (armftc.sim.outcome)
     capsize_deg = 60.0
 
 Grid factors set the *nominal* vehicle and scenario, which the controller is designed on and
@@ -44,8 +44,8 @@ import re
 import tomllib
 from pathlib import Path
 
-from armftc.params import AUVParams
-from armftc.references import Helix
+from armftc.model.params import AUVParams
+from armftc.model.references import Helix
 
 __all__ = ["CampaignSpec", "RunSpec", "load_spec", "GRID_FACTORS"]
 
@@ -115,7 +115,7 @@ class CampaignSpec:
         _number("reach_threshold", self.reach_threshold, positive=True)
         if self.control_dt is not None:
             _number("control_dt", self.control_dt, positive=True)
-            from armftc.runner import control_steps
+            from armftc.sim.runner import control_steps
             control_steps(self.control_dt, self.dt)
         eta0 = tuple(self.eta0) if isinstance(self.eta0, (list, tuple)) else ()
         if len(eta0) != 4:
@@ -173,7 +173,7 @@ class CampaignSpec:
             raise ValueError(f"campaign spec: [uncertainty]: {exc}") from None
 
     def thresholds(self):
-        from armftc.outcome import OutcomeThresholds
+        from armftc.sim.outcome import OutcomeThresholds
         if not isinstance(self.outcome, dict):
             raise ValueError("campaign spec: [outcome]: expected a table")
         try:
@@ -240,15 +240,15 @@ class CampaignSpec:
             raise ValueError(f"campaign spec: grid: {msg}") from None
 
     def reference(self, factors: dict) -> Helix:
-        """The vehicle's helix (armftc.scenario.HELICES) with the helix.* factors."""
-        from armftc.scenario import helix_for
+        """The vehicle's helix (armftc.sim.factory.HELICES) with the helix.* factors."""
+        from armftc.sim.factory import helix_for
         kw = {m.group(1): v for k, v in factors.items() if (m := _HELIX.match(k))}
         return dataclasses.replace(helix_for(factors.get("vehicle", "paper")), **kw)
 
     def plant_options(self, factors: dict):
-        """The :class:`armftc.scenario.PlantOptions` of a grid point (a campaign's current
+        """The :class:`armftc.sim.factory.PlantOptions` of a grid point (a campaign's current
         is constant)."""
-        from armftc.scenario import DEFAULT_HOLD, PlantOptions
+        from armftc.sim.factory import DEFAULT_HOLD, PlantOptions
         cur = factors.get("current")
         return PlantOptions(vehicle=factors.get("vehicle", "paper"),
                             actuators=factors.get("actuators", "ideal"),
@@ -259,7 +259,7 @@ class CampaignSpec:
 
 def _check_factor(key: str, values: list) -> None:
     from armftc.controllers import make_controller
-    from armftc.disturbances import _DISTURBANCES
+    from armftc.model.disturbances import _DISTURBANCES
     from armftc.plants import PLANTS
 
     where = f"campaign spec: grid.{key}"
@@ -283,10 +283,10 @@ def _check_factor(key: str, values: list) -> None:
     elif key == "disturbance":
         one_of("disturbance", tuple(_DISTURBANCES))
     elif key == "vehicle":
-        from armftc.params import PRESETS
+        from armftc.model.params import PRESETS
         one_of("vehicle", PRESETS)
     elif key == "actuators":
-        from armftc.scenario import ACTUATORS
+        from armftc.sim.factory import ACTUATORS
         one_of("actuators", ACTUATORS)
     elif key == "roll_pitch_hold":
         for v in values:

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from armftc.outcome import OUTCOMES
+from armftc.sim.outcome import OUTCOMES
 
 __all__ = ["wilson_interval", "summarize", "summary_markdown", "group_factors"]
 

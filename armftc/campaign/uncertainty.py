@@ -61,7 +61,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from armftc.params import AUVParams
+from armftc.model.params import AUVParams
 
 __all__ = ["QUANTITIES", "DISTRIBUTIONS", "QuantitySpec", "Uncertainty", "Draw"]
 

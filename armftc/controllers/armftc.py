@@ -29,8 +29,8 @@ import numpy as np
 
 from armftc.controllers.compiled import CompiledController, state_view
 from armftc.engine import kernels
-from armftc.params import AUVParams
-from armftc.regressor import N_PARAMS, known_phi, regressor
+from armftc.model.params import AUVParams
+from armftc.model.regressor import N_PARAMS, known_phi, regressor
 
 __all__ = ["ARMFTCGains", "ARMFTC", "KnownParameterFTC"]
 

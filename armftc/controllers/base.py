@@ -4,7 +4,7 @@ A controller is an object with ``reset()`` and ``__call__(t, state, reference) -
 
 * ``t`` is the time in s (strictly increasing between resets),
 * ``state`` a :class:`State` (what the 4-DOF controller measures: eta, eta_dot, nu4),
-* ``reference`` a :class:`~armftc.references.ReferenceSample` at ``t``,
+* ``reference`` a :class:`~armftc.model.references.ReferenceSample` at ``t``,
 * ``tau`` the **body-frame** command [X, Y, Z, N] of shape (4,). The plant saturates it.
 
 Internal states are plain attributes so they can be tested, and ``telemetry()`` hands the
@@ -22,7 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from armftc.references import ReferenceSample
+from armftc.model.references import ReferenceSample
 
 __all__ = ["State", "Controller"]
 

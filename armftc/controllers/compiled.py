@@ -28,8 +28,8 @@ from typing import Callable, NamedTuple
 import numpy as np
 
 from armftc.controllers.base import Controller, State
-from armftc.params import AUVParams
-from armftc.references import ReferenceSample
+from armftc.model.params import AUVParams
+from armftc.model.references import ReferenceSample
 
 __all__ = ["CompiledController", "ControllerKernel", "state_view", "law_error"]
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from armftc.controllers.compiled import CompiledController, state_view
 from armftc.engine import kernels
-from armftc.params import AUVParams
+from armftc.model.params import AUVParams
 
 __all__ = ["RISEGains", "RISE"]
 

@@ -4,7 +4,7 @@ disturbance of armftc.
 Each function here is a numba kernel on plain float64 arrays. The Python classes
 (:class:`~armftc.plants.MujocoPlant`, :class:`~armftc.plants.SimplifiedPlant`,
 :class:`~armftc.controllers.ARMFTC`, :class:`~armftc.controllers.RISE`,
-:class:`~armftc.references.Helix`, :class:`~armftc.disturbances.PaperDisturbance`) call them
+:class:`~armftc.model.references.Helix`, :class:`~armftc.model.disturbances.PaperDisturbance`) call them
 one step at a time; the closed loop of :mod:`armftc.engine.loop` calls the same kernels
 without returning to Python, for one vehicle (``simulate``) or for each vehicle of a batch.
 
@@ -528,7 +528,7 @@ ARMFTC_Z = 83
 
 @_jit
 def regressor(psi, q, v, a, Z):
-    """Z (4, 32) of the paper's section 4 (armftc.regressor)."""
+    """Z (4, 32) of the paper's section 4 (armftc.model.regressor)."""
     c, s = math.cos(psi), math.sin(psi)
     cc, ss, cs = c * c, s * s, c * s
     u, sw, w, r = q[0], q[1], q[2], q[3]

@@ -417,8 +417,8 @@ class Fused:
 
     @classmethod
     def build(cls, plant, controller, reference, noise=None) -> "Fused | None":
-        from armftc.disturbances import compiled_disturbance
-        from armftc.references import compiled_reference
+        from armftc.model.disturbances import compiled_disturbance
+        from armftc.model.references import compiled_reference
 
         pargs, cargs = plant_args(plant), controller_args(controller)
         rargs, dargs = compiled_reference(reference), compiled_disturbance(plant.disturbance)

@@ -22,10 +22,10 @@ import abc
 
 import numpy as np
 
-from armftc.disturbances import Disturbance
+from armftc.model.disturbances import Disturbance
 from armftc.errors import SimulationDivergedError
-from armftc.kinematics import world_to_body
-from armftc.params import AUVParams
+from armftc.model.kinematics import world_to_body
+from armftc.model.params import AUVParams
 
 __all__ = ["Plant", "as_vector"]
 
@@ -116,15 +116,15 @@ class Plant(abc.ABC):
         """The kernels' ``fx`` tuple (armftc.engine.effects) of this plant's thrusters (or
         the ideal actuator) and current; ``ctrl`` and ``act``: where the set-points and
         thrusts live (MjData's for the MuJoCo plant, own arrays otherwise)."""
-        from armftc.actuators import Thrusters
+        from armftc.vehicles.actuators import Thrusters
         from armftc.engine import effects as E
-        from armftc.environment import Current
+        from armftc.model.environment import Current
 
         if actuators is not None and not isinstance(actuators, Thrusters):
-            raise ValueError(f"actuators: expected None (ideal) or armftc.actuators.Thrusters, "
+            raise ValueError(f"actuators: expected None (ideal) or armftc.vehicles.actuators.Thrusters, "
                              f"got {type(actuators).__name__}")
         if current is not None and not isinstance(current, Current):
-            raise ValueError(f"current: expected None or armftc.environment.Current, got "
+            raise ValueError(f"current: expected None or armftc.model.environment.Current, got "
                              f"{type(current).__name__}")
         self.thrusters, self.current = actuators, current
         if actuators is not None:
@@ -143,7 +143,7 @@ class Plant(abc.ABC):
         self._fx[15][E.AUX_SCALE] = 1.0     # no command scaled down before the first step
 
     def _reset_effects(self) -> None:
-        from armftc.environment import Current
+        from armftc.model.environment import Current
         cur, rng = (Current() if self.current is None else self.current).packed()
         fx = self._fx
         fx[0][:] = cur

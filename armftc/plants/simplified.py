@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from armftc.disturbances import compiled_disturbance
+from armftc.model.disturbances import compiled_disturbance
 from armftc.engine import effects, kernels
 from armftc.plants.base import Plant
 
@@ -19,9 +19,9 @@ class SimplifiedPlant(Plant):
     the stage's time and state, so it is integrated as the continuous-time model prescribes.
     ``tau_disturbance`` reports its value at the start of the step.
 
-    ``thrusters`` (:class:`~armftc.actuators.Thrusters`, from the vehicle's 6-DOF MJCF):
+    ``thrusters`` (:class:`~armftc.vehicles.actuators.Thrusters`, from the vehicle's 6-DOF MJCF):
     the command is allocated to them and their lagging thrust (MuJoCo's ``filterexact``,
-    mirrored) is the applied force; ``current`` (:class:`~armftc.environment.Current`): the
+    mirrored) is the applied force; ``current`` (:class:`~armftc.model.environment.Current`): the
     model in the velocity relative to the water (docs/model.md section 12).
 
     The step is the compiled :func:`armftc.engine.kernels.simplified_step`; with a

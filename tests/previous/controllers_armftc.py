@@ -29,7 +29,7 @@ import numpy as np
 
 from previous.controllers_base import Controller, State
 from previous.kinematics import world_to_body
-from armftc.params import AUVParams
+from armftc.model.params import AUVParams
 from previous.references import ReferenceSample
 from previous.regressor import N_PARAMS, known_phi, regressor
 

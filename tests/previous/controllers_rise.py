@@ -20,7 +20,7 @@ import numpy as np
 
 from previous.controllers_base import Controller, State
 from previous.kinematics import body_to_world, world_to_body
-from armftc.params import AUVParams
+from armftc.model.params import AUVParams
 from previous.references import ReferenceSample
 
 __all__ = ["RISEGains", "RISE"]

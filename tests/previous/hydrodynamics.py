@@ -32,7 +32,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from armftc.params import AUVParams
+from armftc.model.params import AUVParams
 
 __all__ = ["Hydrodynamics", "AddedMassCoupling", "kinetic_energy"]
 
@@ -42,7 +42,7 @@ class Hydrodynamics:
 
     ``added_mass`` (6,) is the diagonal of M_A about the origin in kg and kg m^2;
     ``linear_damping``, ``quadratic_damping`` (6,) and ``buoyancy`` (N) come from
-    :class:`~armftc.params.AUVParams`.
+    :class:`~armftc.model.params.AUVParams`.
     """
 
     def __init__(self, params: AUVParams):

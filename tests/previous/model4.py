@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from previous.kinematics import J, J_dot, J_inv
-from armftc.params import AUVParams
+from armftc.model.params import AUVParams
 
 __all__ = [
     "coriolis_matrix",

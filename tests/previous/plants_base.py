@@ -25,7 +25,7 @@ import numpy as np
 from previous.disturbances import Disturbance
 from armftc.errors import SimulationDivergedError
 from previous.kinematics import world_to_body
-from armftc.params import AUVParams
+from armftc.model.params import AUVParams
 
 __all__ = ["Plant", "as_vector"]
 

@@ -2,8 +2,8 @@
 ("mujoco-4dof"), with the hydrodynamics of docs/model.md section 8 applied by armftc.
 
 MuJoCo integrates the rigid body (mass, inertia and CG written from
-:class:`~armftc.params.AUVParams`, weight as gravity at the CG). Everything hydrodynamic,
-exact added mass included, comes from :mod:`armftc.hydrodynamics` and enters as a joint force
+:class:`~armftc.model.params.AUVParams`, weight as gravity at the CG). Everything hydrodynamic,
+exact added mass included, comes from :mod:`armftc.model.hydrodynamics` and enters as a joint force
 each step:
 
 1. ``mj_step1``: kinematics, joint-space inertia M_q and bias forces qfrc_bias (gravity,
@@ -15,7 +15,7 @@ each step:
    joint and the slides + hinge.
 3. Coupled solve (M_q + T^T M_A T) qacc = T^T (w_nonacc - M_A b) + qfrc_passive - qfrc_bias,
    then qfrc_applied = T^T (w_nonacc - M_A nu_dot): no acceleration from a previous step, so
-   it is stable for any added/rigid mass ratio (:class:`~armftc.hydrodynamics.AddedMassCoupling`).
+   it is stable for any added/rigid mass ratio (:class:`~armftc.model.hydrodynamics.AddedMassCoupling`).
 4. ``mj_step2``: MuJoCo's qacc equals the solved one to round-off; it integrates.
 
 Integrator: MuJoCo's semi-implicit Euler (``integrator="Euler"``, forced on the compiled
@@ -36,9 +36,9 @@ import numpy as np
 
 from armftc.errors import SimulationDivergedError
 from previous.hydrodynamics import AddedMassCoupling, Hydrodynamics
-from armftc.params import DOF4
+from armftc.model.params import DOF4
 from previous.plants_base import Plant
-from armftc.vehicle import DEFAULT_MODELS, Vehicle
+from armftc.vehicles.vehicle import DEFAULT_MODELS, Vehicle
 
 __all__ = ["MujocoPlant", "DEFAULT_MODELS"]
 
@@ -49,7 +49,7 @@ class MujocoPlant(Plant):
     """AUV simulated by MuJoCo with armftc's hydrodynamics (see the module docstring).
 
     Args:
-      params: :class:`~armftc.params.AUVParams` (default: the paper's vehicle). Mass,
+      params: :class:`~armftc.model.params.AUVParams` (default: the paper's vehicle). Mass,
         inertia and CG are written into the compiled model; gravity is ``params.gravity``.
       dt: physics step in s (becomes the model's timestep).
       disturbance: body-frame tau_u(t, eta, nu4), applied at the origin as tau - tau_u,
@@ -58,7 +58,7 @@ class MujocoPlant(Plant):
       model_path: MJCF file to load instead of ``models/auv.xml`` / ``models/auv_4dof.xml``;
         it needs a body named "auv" with a free joint (dof=6) or x, y, z slides and a yaw
         hinge through the body origin (dof=4).
-      vehicle: a :class:`~armftc.vehicle.Vehicle` (model and parameters) instead of
+      vehicle: a :class:`~armftc.vehicles.vehicle.Vehicle` (model and parameters) instead of
         ``params`` and ``model_path``; the plant simulates a copy of its model, so the same
         vehicle can be handed to the recording's hull shapes and the renderer.
 

@@ -270,7 +270,7 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
         if not isinstance(exc, SimulationDivergedError) and isinstance(exc, FloatingPointError):
             error = SimulationDivergedError(plant.t, plant.state_vector(), str(exc))
     finally:
-        from armftc.metrics import compute_metrics  # local: metrics imports the result type
+        from armftc.sim.metrics import compute_metrics  # local: metrics imports the result type
         sim_wall = clock() - wall0 - sum(obs_time)  # the loop itself, without the observers
         result.metrics = compute_metrics(result, wall_time=sim_wall,
                                          reach_threshold=reach_threshold)

@@ -27,7 +27,7 @@ import numpy as np
 
 from armftc.engine import allocation as _alloc
 from armftc.engine import effects as E
-from armftc.scenario import ACTUATORS
+from armftc.vehicles import ACTUATORS
 
 __all__ = ["Thrusters", "ACTUATORS", "actuator_matrix"]
 

@@ -9,7 +9,7 @@ ImportError, and importing ``mujoco.osmesa`` afterwards in the same process fail
 (PyOpenGL is already on its EGL platform). So the fallback is decided *before* mujoco is
 imported, by probing each backend in a short subprocess (about 0.5 s each):
 
-    from armftc.gl import configure_gl
+    from armftc.viz.gl import configure_gl
     configure_gl()          # first, before importing mujoco or armftc.plants.mujoco
     import armftc, ...      # then everything else
 

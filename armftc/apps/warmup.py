@@ -8,7 +8,7 @@ a command would otherwise print nothing.
 
 * :func:`compile_notice` prints one line before a run when the loop it is about to use has
   no cached code for this CPU (``compiling the engine, once after installing: ...``);
-* ``armftc-warmup`` (``python -m armftc.engine.warmup``) compiles every cached kernel, for
+* ``armftc-warmup`` (``python -m armftc.apps.warmup``) compiles every cached kernel, for
   both built-in laws and every built-in plant, so that no later run waits.
 """
 
@@ -76,7 +76,7 @@ def warm_up(verbose: bool = True) -> float:
     Returns the wall seconds it took."""
     import armftc
     from armftc.controllers import make_controller
-    from armftc.scenario import PlantOptions, make_vehicle_plant
+    from armftc.sim.factory import PlantOptions, make_vehicle_plant
 
     t0 = time.perf_counter()
     cases = [(plant, law, engine) for plant in ("simplified", "mujoco-4dof", "mujoco")
@@ -121,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def cli() -> None:
     """Console entry point ``armftc-warmup``."""
-    from armftc.cli import run_main
+    from armftc.apps.cli import run_main
     sys.exit(run_main(main))
 
 

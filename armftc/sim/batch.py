@@ -34,9 +34,9 @@ from typing import Sequence
 
 import numpy as np
 
-from armftc.params import AUVParams
-from armftc.references import Helix
-from armftc.runner import KeepResult
+from armftc.model.params import AUVParams
+from armftc.model.references import Helix
+from armftc.sim.runner import KeepResult
 
 __all__ = ["BatchRun", "BatchResult", "simulate_batch", "PLANTS"]
 
@@ -53,7 +53,7 @@ class BatchRun:
     disturbance: ``disturbance(t, eta, nu)`` or None.
     params: the plant's vehicle (None: the batch's ``params``).
     eta0, nu0: initial pose (default reference(0)) and body velocity.
-    sensor_noise: an :class:`armftc.environment.SensorNoise` on what its controller sees.
+    sensor_noise: an :class:`armftc.model.environment.SensorNoise` on what its controller sees.
     """
 
     controller: object
@@ -106,12 +106,12 @@ def _plant_factory(plant: str, params: AUVParams, dt: float, model, options=None
 
     import armftc
     from armftc.plants.mujoco import MujocoPlant
-    from armftc.scenario import PlantOptions
-    from armftc.vehicle import VEHICLE_MODELS
+    from armftc.sim.factory import PlantOptions
+    from armftc.vehicles.vehicle import VEHICLE_MODELS
 
     opts = PlantOptions() if options is None else options
     if not isinstance(opts, PlantOptions):
-        raise ValueError(f"options: expected armftc.scenario.PlantOptions, got "
+        raise ValueError(f"options: expected armftc.sim.factory.PlantOptions, got "
                          f"{type(opts).__name__}")
     if model is not None:
         opts = dc.replace(opts, model=model)
@@ -161,7 +161,7 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
       threads: worker threads (None: every core this process may use).
       progress: optional callable ``progress(done, total)``, called as vehicles finish
         (from the worker threads).
-      options: an :class:`armftc.scenario.PlantOptions` (vehicle preset, actuators,
+      options: an :class:`armftc.sim.factory.PlantOptions` (vehicle preset, actuators,
         current) of every vehicle's plant; default the paper's vehicle, ideal, still water.
 
     Raises ValueError for bad arguments (before anything runs); a vehicle's own failure
@@ -191,7 +191,7 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
     get_plant = _plant_factory(plant, base, dt, model, options)
     # arguments that simulate would reject are rejected once, before any thread starts
     probe = get_plant(base)
-    armftc.runner.control_steps(probe.dt if control_dt is None else control_dt, probe.dt)
+    armftc.sim.runner.control_steps(probe.dt if control_dt is None else control_dt, probe.dt)
     if not isinstance(duration, (int, float)) or not math.isfinite(duration) or duration <= 0:
         raise ValueError(f"duration: expected a finite number of seconds > 0, got {duration!r}")
 

@@ -1,8 +1,8 @@
 """Headless frames of the chase camera, for any plant: an H.264 video stream in the recording
 and, optionally, the same stream as an MP4.
 
-:class:`FrameRenderer` is a :mod:`runner <armftc.runner>` observer. It draws the scene of a
-:class:`~armftc.vehicle.Vehicle` (default: the package's ``auv.xml``) with the vehicle
+:class:`FrameRenderer` is a :mod:`runner <armftc.sim.runner>` observer. It draws the scene of a
+:class:`~armftc.vehicles.vehicle.Vehicle` (default: the package's ``auv.xml``) with the vehicle
 placed at each recorded state (so it renders the numpy plant as well as the MuJoCo ones),
 from camera "chase", at ``rate`` frames per simulated second: frames at t = t0 + j / rate for
 j = 0, 1, ... while j / rate < duration, i.e. ceil(rate * duration) frames, each showing the
@@ -11,11 +11,11 @@ state of the last control row at or before its time.
 Frames are rendered and encoded in segments of one keyframe interval (``segment_seconds``,
 default 2 s): while the simulation runs, every completed segment of poses goes to a pool of
 worker processes (``workers``; each has its own GL context and its own H.264 encoder, see
-:mod:`armftc.video`), which return its encoded samples; the main process logs them, in
+:mod:`armftc.viz.video`), which return its encoded samples; the main process logs them, in
 order, as ``rr.VideoStream`` samples at the frames' simulated times. Each segment starts with
 a keyframe and is encoded on its own, so the stream does not depend on how many workers
 there are or on their timing (``workers=0`` renders in the main process and gives the same
-bytes). The GL backend is chosen by :func:`armftc.gl.configure_gl` before anything imports
+bytes). The GL backend is chosen by :func:`armftc.viz.gl.configure_gl` before anything imports
 mujoco; workers inherit it through ``MUJOCO_GL``.
 
 Quality: ``quality="full"`` renders what the MJCF asks for (shadows, reflections, 4x MSAA
@@ -37,13 +37,13 @@ from pathlib import Path
 
 import numpy as np
 
-from armftc.gl import RenderingUnavailableError, configure_gl, gl_renderer_name, \
+from armftc.viz.gl import RenderingUnavailableError, configure_gl, gl_renderer_name, \
     is_software_renderer, unavailable_reason
 
 __all__ = ["FrameRenderer", "frame_count", "frame_times", "RenderingUnavailableError",
            "QUALITIES"]
 
-_log = logging.getLogger("armftc.rendering")
+_log = logging.getLogger("armftc.viz.rendering")
 
 #: Values of ``FrameRenderer(quality=...)``.
 QUALITIES = ("auto", "full", "fast")
@@ -120,7 +120,7 @@ class _Canvas:
 
     def segment(self, poses: np.ndarray) -> list[bytes]:
         """H.264 samples of the frames of ``poses`` (n, 7) [x, y, z, qw, qx, qy, qz]."""
-        from armftc.video import H264Encoder
+        from armftc.viz.video import H264Encoder
 
         enc = H264Encoder(self.width, self.height, self.rate, **self.encoder_args)
         out: list[bytes] = []
@@ -151,7 +151,7 @@ class _Workers:
     at once; the workers are in their own session, so a Ctrl-C reaches only the main
     process, which decides what to finish."""
 
-    _MAIN = "from armftc.rendering import _worker_main; _worker_main()"
+    _MAIN = "from armftc.viz.rendering import _worker_main; _worker_main()"
 
     def __init__(self, n: int, canvas_args: dict):
         import pickle
@@ -246,7 +246,7 @@ class FrameRenderer:
     handed to ``on_start``, and optionally an MP4 (see the module docstring).
 
     Args:
-      vehicle: the :class:`~armftc.vehicle.Vehicle` to draw (default ``Vehicle.load()``);
+      vehicle: the :class:`~armftc.vehicles.vehicle.Vehicle` to draw (default ``Vehicle.load()``);
         its body needs a free joint or x, y, z slides and a yaw hinge.
       rate: frames per simulated second (> 0).
       width, height: pixels, even (H.264 4:2:0), at most 8192.
@@ -260,7 +260,7 @@ class FrameRenderer:
       workers: rendering processes (default: the number of CPU cores, at most 8); 0 renders
         in the main process, after each segment's last control step.
       segment_seconds: simulated seconds per segment, which is also the keyframe interval.
-      crf, preset: libx264 constant rate factor and preset (:class:`armftc.video.H264Encoder`).
+      crf, preset: libx264 constant rate factor and preset (:class:`armftc.viz.video.H264Encoder`).
 
     After a run: ``frames_rendered``, ``samples`` (the H.264 samples), ``times`` (their
     simulated times) and ``stats`` (wall seconds: ``render`` and ``encode`` summed over the
@@ -275,8 +275,7 @@ class FrameRenderer:
                  quality: str = "auto", workers: int | None = None,
                  segment_seconds: float = 2.0, crf: float | None = None,
                  preset: str | None = None):
-        from armftc import video
-
+        from armftc.viz import video
         if isinstance(rate, bool) or not isinstance(rate, (int, float)) or \
                 not math.isfinite(rate) or rate <= 0:
             raise ValueError(f"rate: expected frames per simulated second > 0, got {rate!r}")
@@ -308,7 +307,7 @@ class FrameRenderer:
             if not video_path.parent.is_dir():
                 raise ValueError(f"video_path {str(video_path)!r}: folder "
                                  f"{str(video_path.parent)!r} does not exist")
-        from armftc.recording import CAMERA
+        from armftc.viz.recording import CAMERA
 
         self.rate = float(rate)
         self.width, self.height = int(width), int(height)
@@ -332,8 +331,8 @@ class FrameRenderer:
         self._poses: list[np.ndarray] = []
         self._canvas: _Canvas | None = None
 
-        backend = configure_gl()  # before this imports mujoco (armftc.gl)
-        from armftc.vehicle import Vehicle
+        backend = configure_gl()  # before this imports mujoco (armftc.viz.gl)
+        from armftc.vehicles.vehicle import Vehicle
         self.vehicle = Vehicle.load() if vehicle is None else vehicle
         if not isinstance(self.vehicle, Vehicle):
             raise ValueError(f"vehicle: expected an armftc.Vehicle, got "
@@ -357,7 +356,7 @@ class FrameRenderer:
         if self.workers == 0:
             self._local()
         else:
-            from armftc.gl import gl_backend, probe_gl_backend
+            from armftc.viz.gl import gl_backend, probe_gl_backend
             err = probe_gl_backend(gl_backend())
             if err is not None:
                 self._unavailable(f"{gl_backend()}: {err}")
@@ -466,7 +465,7 @@ class FrameRenderer:
         self.stats["encode"] += encode_s
         self.gl_renderer = gl_name
         if self.log_frames:
-            from armftc.video import log_video_stream
+            from armftc.viz.video import log_video_stream
             log_video_stream(self.recording, self.entity, self.times[a:a + len(samples)],
                              samples)
 
@@ -480,7 +479,7 @@ class FrameRenderer:
                 if self.log_frames and self.recording is not None:
                     self.recording.flush()
                 if self.video_path is not None and self.samples:
-                    from armftc.video import write_mp4
+                    from armftc.viz.video import write_mp4
                     write_mp4(self.video_path, self.samples, self.rate, self.width, self.height)
         finally:
             self.close()

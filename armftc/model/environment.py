@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from armftc.engine import effects as E
-from armftc.params import _check_tuple
+from armftc.model.params import _check_tuple
 
 __all__ = ["Current", "SensorNoise", "SENSOR_CHANNELS", "DEFAULT_SENSOR_SIGMA",
            "parse_current", "parse_sensor_noise"]

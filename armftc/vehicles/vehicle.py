@@ -1,9 +1,9 @@
 """One vehicle description, built once and handed to everything that needs the vehicle.
 
 A :class:`Vehicle` is the MJCF file, its compiled model with the vehicle's parameters
-written in, the name of the vehicle's body and the :class:`~armftc.params.AUVParams`. The
+written in, the name of the vehicle's body and the :class:`~armftc.model.params.AUVParams`. The
 MuJoCo plant simulates a copy of its model, the Rerun logger draws the hull from its geoms
-(:func:`armftc.shapes.hull_shapes`) and the frame renderer draws its scene, so a
+(:func:`armftc.viz.shapes.hull_shapes`) and the frame renderer draws its scene, so a
 ``--model`` given once is what the physics, the recording and the frames all show::
 
     vehicle = Vehicle.load("my_hull.xml")          # or Vehicle.load() for models/auv.xml
@@ -27,15 +27,15 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from armftc.assets import model_path
-from armftc.params import AUVParams
+from armftc.vehicles.assets import model_path
+from armftc.model.params import AUVParams
 
 __all__ = ["Vehicle", "DEFAULT_MODELS", "BODY", "write_params", "VEHICLE_MODELS"]
 
 #: Model file of each plant ``dof`` (inside the package's ``models/``).
 DEFAULT_MODELS = {6: "auv.xml", 4: "auv_4dof.xml"}
 
-#: The models of each vehicle preset (:data:`armftc.params.PRESETS`), per plant ``dof``.
+#: The models of each vehicle preset (:data:`armftc.model.params.PRESETS`), per plant ``dof``.
 VEHICLE_MODELS = {
     "paper": DEFAULT_MODELS,
     "bluerov2-heavy": {6: "bluerov2_heavy.xml", 4: "bluerov2_heavy_4dof.xml"},

@@ -32,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 
 from armftc.engine import kernels
-from armftc.params import AUVParams
+from armftc.model.params import AUVParams
 
 __all__ = ["Hydrodynamics", "AddedMassCoupling", "kinetic_energy", "hydro_params"]
 
@@ -58,7 +58,7 @@ class Hydrodynamics:
 
     ``added_mass`` (6,) is the diagonal of M_A about the origin in kg and kg m^2;
     ``linear_damping``, ``quadratic_damping`` (6,) and ``buoyancy`` (N) come from
-    :class:`~armftc.params.AUVParams`. The arithmetic is that of the compiled kernels
+    :class:`~armftc.model.params.AUVParams`. The arithmetic is that of the compiled kernels
     (:func:`armftc.engine.kernels.nonacc_wrench`), which the plants step with.
     """
 

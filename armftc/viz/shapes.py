@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 import rerun as rr
 
-from armftc.vehicle import Vehicle
+from armftc.vehicles.vehicle import Vehicle
 
 __all__ = ["hull_shapes"]
 

@@ -18,7 +18,7 @@ Rerun viewer) convert back with the same matrix.
 
 Measured with libx264 through PyAV 18.1.1 (one thread, gop 60, RGB -> YUV conversion
 included, about 1 ms of it) on 150 frames of 640x480 rendered by
-:class:`armftc.rendering.FrameRenderer` (llvmpipe, 53 ms per frame to render; the vehicle
+:class:`armftc.viz.rendering.FrameRenderer` (llvmpipe, 53 ms per frame to render; the vehicle
 over the checkered floor, camera moving), crf 23:
 
   preset     ms/frame  bytes/frame  PSNR
@@ -278,7 +278,7 @@ def log_video_stream(recording, entity: str, times_s, samples, *,
     """
     import rerun as rr
 
-    from armftc.recording import TIMELINE
+    from armftc.viz.recording import TIMELINE
 
     if recording is not None and not isinstance(recording, rr.RecordingStream):
         raise ValueError(f"recording: expected a rerun.RecordingStream or None, got "

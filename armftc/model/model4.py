@@ -22,8 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from armftc.kinematics import J, J_dot, J_inv
-from armftc.params import AUVParams
+from armftc.model.kinematics import J, J_dot, J_inv
+from armftc.model.params import AUVParams
 
 __all__ = [
     "coriolis_matrix",

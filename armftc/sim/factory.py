@@ -10,14 +10,13 @@ from __future__ import annotations
 
 import dataclasses
 
-from armftc.params import PRESETS, AUVParams
-from armftc.references import Helix
+from armftc.model.params import PRESETS, AUVParams
+from armftc.model.references import Helix
+from armftc.vehicles import ACTUATORS
 
 __all__ = ["PlantOptions", "make_vehicle_plant", "helix_for", "HELICES", "DEFAULT_HOLD",
            "ACTUATORS"]
 
-#: Names accepted by ``--actuators`` (armftc.actuators): the per-axis clip, or thrusters.
-ACTUATORS = ("ideal", "thrusters")
 
 #: The helix each vehicle flies by default. The paper's: 2 m radius at 0.5 rad/s (1 m/s),
 #: climbing 0.1 m/s, yawing 0.5 rad/s. The BlueROV2 Heavy's: the same shape at half the
@@ -70,7 +69,7 @@ class PlantOptions:
             object.__setattr__(self, "current", (0.0, 0.0, 0.0))
 
     def current_model(self):
-        from armftc.environment import Current
+        from armftc.model.environment import Current
         if self.current is None:
             return None
         return Current(self.current, time_constant=self.current_tau, sigma=self.current_sigma,
@@ -80,8 +79,8 @@ class PlantOptions:
         """The thrusters for ``plant``: the 6-DOF model's (``vehicle`` when it is the
         6-DOF one, as for the 6-DOF and the simplified plant, else the preset's 6-DOF
         MJCF), whose allocation every plant shares."""
-        from armftc.actuators import Thrusters
-        from armftc.vehicle import Vehicle
+        from armftc.vehicles.actuators import Thrusters
+        from armftc.vehicles.vehicle import Vehicle
         if self.actuators != "thrusters":
             return None
         six = vehicle if (vehicle is not None and vehicle.layout == "free") else \
@@ -96,7 +95,7 @@ def make_vehicle_plant(plant: str, params: AUVParams | None = None, *, dt: float
     the simplified plant, which is drawn with it) carries the MJCF and ``params``."""
     import armftc
     from armftc.plants import PLANTS
-    from armftc.vehicle import VEHICLE_MODELS, Vehicle
+    from armftc.vehicles.vehicle import VEHICLE_MODELS, Vehicle
 
     opts = PlantOptions(**kw) if options is None else options
     if plant not in PLANTS:

@@ -6,7 +6,7 @@
 where eta_dot_r = eta_dot + s and eta_ddot_r = eta_ddot + s_dot stand for the paper's
 [eta_dot_i + s_i] and [eta_ddot_i + s_dot_i]. The columns are exactly those listed in the
 paper's section 4 (z_{1,1} ... z_{4,32}); with the Coriolis factorisation of
-:mod:`armftc.model4` the identity is exact for rows 1, 2 and 4. Row 3 is approximate: the
+:mod:`armftc.model.model4` the identity is exact for rows 1, 2 and 4. Row 3 is approximate: the
 paper regresses the heave drag Z_ww w|w| on z_{3,26} = w|u| (as printed).
 
 Column map (1-based, c = cos psi, s = sin psi, a = eta_ddot_r, v = eta_dot_r, q = [u,v,w,r]):
@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from armftc.params import AUVParams
+from armftc.model.params import AUVParams
 
 __all__ = ["N_PARAMS", "regressor", "known_phi", "heave_cross_fit"]
 
@@ -114,7 +114,7 @@ def heave_cross_fit(params: AUVParams, u, w) -> float:
 def _helix_body_velocity(n: int = 1000):
     """Body-frame u, w along one period of the paper's helix reference (project default
     operating region for the row-3 fit)."""
-    from armftc.references import Helix
+    from armftc.model.references import Helix
 
     ref = Helix()
     period = 2 * np.pi / ref.omega

@@ -1,8 +1,8 @@
 """Rerun recordings of a run: one ``.rrd`` per run, on the duration timeline ``sim_time``.
 
-:class:`RerunLogger` is a :mod:`runner <armftc.runner>` observer. It never logs one call per
+:class:`RerunLogger` is a :mod:`runner <armftc.sim.runner>` observer. It never logs one call per
 physics step: ``on_step`` only counts rows (the rows already live in the
-:class:`~armftc.runner.SimulationResult`), and every ``chunk_rows`` rows the new slice goes
+:class:`~armftc.sim.runner.SimulationResult`), and every ``chunk_rows`` rows the new slice goes
 out in one ``send_columns`` call per entity. ``on_end`` always sends the rest, the metrics
 and, for a failed run, the error, then flushes the stream, so a run that diverged or was
 interrupted still leaves a readable recording of everything up to the failure.
@@ -12,7 +12,7 @@ Entity paths (the constants below; values per row unless marked static):
   world                      static z-up view coordinates
   world/vehicle              Transform3D: position and orientation of the body origin
   world/vehicle/hull/*       static: shapes built from the vehicle's MJCF geoms
-                             (:func:`armftc.shapes.hull_shapes`)
+                             (:func:`armftc.viz.shapes.hull_shapes`)
   world/path/desired         static line strip of the reference path
   world/path/actual          the path flown: a segment every ``trail_period`` s, shown up to
                              the time cursor (the blueprint's visible time range)
@@ -26,9 +26,9 @@ Entity paths (the constants below; values per row unless marked static):
   attitude                   [roll, pitch], rad
   disturbance                body-frame [X, Y, Z, N] of the disturbance
   metrics                    TextDocument (markdown) written at the end, headed by the
-                             run's outcome (armftc.outcome: tracked, capsized, ...)
+                             run's outcome (armftc.sim.outcome: tracked, capsized, ...)
   error_message              TextDocument, only when the run failed
-  camera/chase               H.264 VideoStream of :class:`armftc.rendering.FrameRenderer`
+  camera/chase               H.264 VideoStream of :class:`armftc.viz.rendering.FrameRenderer`
 
 Real-vehicle effects (only when ``result.extras`` holds them, :mod:`armftc.engine.loop`
 ``extra_widths``; a run without them records none of these):
@@ -83,8 +83,8 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from armftc.metrics import AXES, format_table
-from armftc.outcome import OutcomeThresholds, classify
+from armftc.sim.metrics import AXES, format_table
+from armftc.sim.outcome import OutcomeThresholds, classify
 
 __all__ = ["RerunLogger", "make_blueprint", "open_recording", "metrics_markdown",
            "read_recording", "read_video_stream", "TIMELINE", "VEHICLE", "DESIRED_PATH", "ACTUAL_PATH", "ERROR",
@@ -191,7 +191,7 @@ def make_blueprint(*, telemetry=(), has_video: bool = False, extras=None,
     more tabs, K and M; with "current": a current tab beside attitude and disturbance;
     with "seen_eta": a "seen vs true" tab per axis next to the tracking error, and the
     seen position's points in the scene. ``thrusters``: the thruster names (or the
-    :class:`~armftc.actuators.Thrusters`), for the per-thruster tabs; without them the
+    :class:`~armftc.vehicles.actuators.Thrusters`), for the per-thruster tabs; without them the
     thrusters tab shows ``thrusters/**`` in one view. :func:`effects_layout` gives both.
     """
     keys = list(telemetry)
@@ -332,7 +332,7 @@ def read_recording(path: str | Path) -> dict[str, dict]:
 
 def read_video_stream(path: str | Path, entity: str = CAMERA) -> tuple[np.ndarray, list[bytes]]:
     """The H.264 samples of a ``VideoStream`` entity in a ``.rrd`` file and their sim_time
-    values (s), in time order (decode them with :func:`armftc.video.decode_samples`)."""
+    values (s), in time order (decode them with :func:`armftc.viz.video.decode_samples`)."""
     import pyarrow as pa
 
     rows = []
@@ -363,7 +363,7 @@ def _num(v) -> str:
 def metrics_markdown(metrics: dict, error: str | None = None,
                      outcome: str | None = None) -> str:
     """A markdown document of a run's metrics (and its error, if it failed); ``outcome``:
-    a line (:meth:`armftc.outcome.Outcome.summary`) shown at the top."""
+    a line (:meth:`armftc.sim.outcome.Outcome.summary`) shown at the top."""
     lines = ["# Run", ""]
     if outcome:
         lines += [f"**Outcome:** {outcome}", ""]
@@ -391,12 +391,12 @@ class RerunLogger:
     Args:
       decimation: log every ``decimation``-th control row (rows 0, d, 2d, ...).
       chunk_rows: control rows per ``send_columns`` batch.
-      vehicle: the :class:`~armftc.vehicle.Vehicle` whose geoms give the hull shapes
+      vehicle: the :class:`~armftc.vehicles.vehicle.Vehicle` whose geoms give the hull shapes
         (default: ``Vehicle.load()``, the package's ``auv.xml``).
       trail_period: simulated seconds between updates of the flown path line.
       reference: optional ``reference(t)``; when given, the full desired path is logged at
         the start (else at the end, from the rows).
-      thresholds: :class:`~armftc.outcome.OutcomeThresholds` of the run's outcome, which
+      thresholds: :class:`~armftc.sim.outcome.OutcomeThresholds` of the run's outcome, which
         ``on_end`` computes (kept as ``self.outcome``) and writes at the top of ``metrics``.
     """
 
@@ -409,8 +409,8 @@ class RerunLogger:
             raise ValueError(f"trail_period: expected seconds > 0, got {trail_period!r}")
         if reference is not None and not callable(reference):
             raise ValueError("reference: expected a callable reference(t) -> ReferenceSample")
-        from armftc.shapes import hull_shapes  # imports mujoco: only when a logger is made
-        from armftc.vehicle import Vehicle
+        from armftc.viz.shapes import hull_shapes  # imports mujoco: only when a logger is made
+        from armftc.vehicles.vehicle import Vehicle
 
         self.recording: rr.RecordingStream | None = None
         self.decimation = int(decimation)

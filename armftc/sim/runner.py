@@ -40,10 +40,10 @@ from typing import Protocol, Sequence
 import numpy as np
 
 from armftc.controllers.base import State
-from armftc.disturbances import Disturbance
+from armftc.model.disturbances import Disturbance
 from armftc.errors import SimulationDivergedError
 from armftc.plants.base import Plant
-from armftc.references import Reference
+from armftc.model.references import Reference
 
 __all__ = ["SimulationResult", "Observer", "simulate", "control_steps", "controller_telemetry",
            "KeepResult"]
@@ -270,18 +270,18 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
       reach_threshold: ||s|| level that defines the reaching time metric.
       decimation: keep every n-th control step in the result (row j is step j n), so that a
         long run's memory stays bounded. The metrics see every step whatever n: they are
-        summed as the run goes (:func:`armftc.metrics.online_metrics`), so they do not
+        summed as the run goes (:func:`armftc.sim.metrics.online_metrics`), so they do not
         depend on n, nor on the engine.
       engine: "auto" runs the compiled loop (:mod:`armftc.engine.loop`) when the plant, the
         controller, the reference and the disturbance are all armftc's own, and the Python
         loop otherwise; "python" always runs the Python loop (same answers, slower).
       capsize_deg: roll or pitch limit whose first crossing the online statistics keep
-        (``result.online``), for :func:`armftc.outcome.classify` of a decimated result.
+        (``result.online``), for :func:`armftc.sim.outcome.classify` of a decimated result.
       window: keep only the latest rows, at least this many (None: all): memory no
         longer grows with the duration. Row j is then at index j - ``result.offset``, and
         observers must read each row within ``window`` rows of its filling (the Rerun
         logger and the renderer do).
-      sensor_noise: an :class:`armftc.environment.SensorNoise`: the controller receives
+      sensor_noise: an :class:`armftc.model.environment.SensorNoise`: the controller receives
         the state with its seeded noise and biases (drawn once per control step); the
         metrics and the rows keep the true state, and ``result.extras["seen_eta"]`` what
         the controller saw. None: the true state.
@@ -309,9 +309,9 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
                          f"{window!r}")
     if not isinstance(capsize_deg, (int, float)) or not 0 < capsize_deg <= 180:
         raise ValueError(f"capsize_deg: expected degrees in (0, 180], got {capsize_deg!r}")
-    from armftc.environment import SensorNoise
+    from armftc.model.environment import SensorNoise
     if sensor_noise is not None and not isinstance(sensor_noise, SensorNoise):
-        raise ValueError(f"sensor_noise: expected None or armftc.environment.SensorNoise, got "
+        raise ValueError(f"sensor_noise: expected None or armftc.model.environment.SensorNoise, got "
                          f"{type(sensor_noise).__name__}")
     control_dt = plant.dt if control_dt is None else control_dt
     substeps = control_steps(control_dt, plant.dt)
@@ -382,7 +382,7 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
         if not isinstance(exc, SimulationDivergedError) and isinstance(exc, FloatingPointError):
             error = SimulationDivergedError(plant.t, plant.state_vector(), str(exc))
     finally:
-        from armftc.metrics import online_metrics  # local: metrics imports the result type
+        from armftc.sim.metrics import online_metrics  # local: metrics imports the result type
         from armftc.engine import loop as L
         sim_wall = clock() - wall0 - sum(obs_time)  # the loop itself, without the observers
         row = int(acc[L.ACC_CAPSIZE_ROW])

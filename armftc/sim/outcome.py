@@ -17,7 +17,7 @@ The classes, in order of precedence (the first that applies wins):
   degraded   finished upright, but the tail error is above the tracking thresholds
   tracked    finished upright with the tail error within them
 
-The tail error is ``metrics["rms_error_tail"]`` of :func:`armftc.metrics.compute_metrics`,
+The tail error is ``metrics["rms_error_tail"]`` of :func:`armftc.sim.metrics.compute_metrics`,
 the per-axis RMS of the error over the second half of the filled rows: its x, y, z norm is
 compared with ``tracked_tail_rms_m``, its psi component with ``tracked_tail_rms_psi_rad``.
 Only the ``result.n`` filled rows are read, so a partial result (a failed or still running
