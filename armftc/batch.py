@@ -122,14 +122,14 @@ def _plant_factory(plant: str, params: AUVParams, dt: float, model, options=None
         if opts.model is not None and opts.actuators != "thrusters":
             raise ValueError("model: the simplified plant has no MJCF model; a model only "
                              "brings its thrusters (actuators 'thrusters')")
-        th = opts.thrusters(plant, None if opts.model is None else
+        th = opts.thrusters(None if opts.model is None else
                             armftc.Vehicle.load(opts.model, params=params, dof=6))
         return lambda p: armftc.make_plant("simplified", p, dt=dt, thrusters=th,
                                            current=current)
     dof = 4 if plant == "mujoco-4dof" else 6
     vehicle = armftc.Vehicle.load(VEHICLE_MODELS[opts.vehicle][dof] if opts.model is None
                                   else opts.model, params=params, dof=dof)
-    th = opts.thrusters(plant, vehicle)
+    th = opts.thrusters(vehicle)
     local = threading.local()
 
     def get(p):

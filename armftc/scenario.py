@@ -76,10 +76,10 @@ class PlantOptions:
         return Current(self.current, time_constant=self.current_tau, sigma=self.current_sigma,
                        seed=self.seed)
 
-    def thrusters(self, plant: str, vehicle):
-        """The thrusters for ``plant``: the 6-DOF model's (``vehicle`` when it is the
-        6-DOF one, as for the 6-DOF and the simplified plant, else the preset's 6-DOF
-        MJCF), whose allocation every plant shares."""
+    def thrusters(self, vehicle):
+        """The thrusters of every plant: the 6-DOF model's (``vehicle`` when it is a 6-DOF
+        one, as for the 6-DOF and the simplified plant, else the preset's 6-DOF MJCF), whose
+        allocation every plant shares; None with the ideal actuator."""
         from armftc.actuators import Thrusters
         from armftc.vehicle import Vehicle
         if self.actuators != "thrusters":
@@ -108,8 +108,8 @@ def make_vehicle_plant(plant: str, params: AUVParams | None = None, *, dt: float
     current = opts.current_model()
     if plant == "simplified":
         p = armftc.make_plant("simplified", params, dt=dt, disturbance=disturbance,
-                              thrusters=opts.thrusters(plant, vehicle), current=current)
+                              thrusters=opts.thrusters(vehicle), current=current)
     else:
         p = armftc.make_plant(plant, dt=dt, vehicle=vehicle, disturbance=disturbance,
-                              thrusters=opts.thrusters(plant, vehicle), current=current)
+                              thrusters=opts.thrusters(vehicle), current=current)
     return p, vehicle
