@@ -41,7 +41,7 @@ _LAZY = {"armftc.vehicles.vehicle": ("Vehicle",), "armftc.vehicles.actuators": (
 __version__ = "0.1.0"
 
 #: modules that moved into the subpackages: their old names still import (the same module
-#: object, so that ``armftc.recording is armftc.viz.recording``)
+#: object, so that ``armftc.viz.recording is armftc.viz.recording``)
 _MOVED = {
     "params": "model.params", "kinematics": "model.kinematics", "model4": "model.model4",
     "regressor": "model.regressor", "references": "model.references",
@@ -88,6 +88,6 @@ def __getattr__(name: str):
     for module, names in _LAZY.items():
         if name in names:
             return getattr(importlib.import_module(module), name)
-    if name in _MOVED:          # armftc.batch, armftc.recording, ... by their old names
+    if name in _MOVED:          # armftc.sim.batch, armftc.viz.recording, ... by their old names
         return importlib.import_module(f"armftc.{name}")
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
