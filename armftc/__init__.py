@@ -38,7 +38,7 @@ __all__ = [
 _LAZY = {"armftc.vehicles.vehicle": ("Vehicle",), "armftc.vehicles.actuators": ("Thrusters",),
          "armftc.model.environment": ("Current", "SensorNoise"),
          "armftc.sim.factory": ("PlantOptions", "make_vehicle_plant")}
-__version__ = "0.1.0"
+from armftc._version import __version__  # noqa: F401
 
 #: modules that moved into the subpackages: their old names still import (the same module
 #: object, so that ``armftc.viz.recording is armftc.viz.recording``)

@@ -302,7 +302,7 @@ def test_a_users_compiled_controller_runs_in_the_compiled_loop():
     fast, slow = _run("mujoco", PD(), 2.0), _run("mujoco", PD(), 2.0, engine="python")
     _same_rows(fast, slow)
     assert set(fast.telemetry) == {"s"}
-    from armftc.engine.loop import Fused
+    from armftc.sim.adapter import Fused
     assert Fused.build(armftc.make_plant("mujoco"), PD(), armftc.Helix()) is not None
     assert fast.metrics["rms_error"][1] < 1.0                 # it tracks
 

@@ -24,25 +24,20 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "armftc"
 
-#: floors from the bottom up: (name, module prefixes). Today's flat modules are placed on
-#: the floor of the subpackage that is to own them.
+#: floors from the bottom up: (name, module prefixes; "armftc" names the package's
+#: ``__init__`` alone, whose public names are what users and the programs import).
 FLOORS = (
     ("engine", ("armftc.engine",)),
-    ("base", ("armftc.errors", "armftc.sim.progress", "armftc.outputs")),
-    ("model", ("armftc.model", "armftc.model.params", "armftc.model.kinematics", "armftc.model.model4",
-               "armftc.model.regressor", "armftc.model.references", "armftc.model.disturbances",
-               "armftc.model.environment", "armftc.model.hydrodynamics")),
-    ("vehicles", ("armftc.vehicles", "armftc.vehicles.vehicle", "armftc.vehicles.assets", "armftc.vehicles.actuators",
-                  "armftc.models")),
+    ("base", ("armftc.errors", "armftc.outputs", "armftc._version")),
+    ("model", ("armftc.model",)),
+    ("vehicles", ("armftc.vehicles", "armftc.models")),
     ("plants", ("armftc.plants",)),
     ("controllers", ("armftc.controllers",)),
-    ("sim", ("armftc.sim", "armftc.sim.runner", "armftc.sim.batch", "armftc.sim.factory",
-             "armftc.sim.metrics", "armftc.sim.outcome")),
-    ("viz", ("armftc.viz", "armftc.viz.recording", "armftc.viz.shapes", "armftc.viz.rendering",
-             "armftc.viz.video", "armftc.viz.gl", "armftc.viz.figures")),
+    ("sim", ("armftc.sim",)),
+    ("viz", ("armftc.viz",)),
     ("campaign", ("armftc.campaign",)),
-    ("apps", ("armftc.apps", "armftc.apps.cli")),
-    ("top", ("armftc",)),
+    ("api", ("armftc",)),                # the package's own namespace: what users import
+    ("apps", ("armftc.apps",)),
 )
 MAX_FUNCTION_LINES = 120
 MAX_PUBLIC_PARAMETERS = 12
@@ -57,7 +52,8 @@ def module_name(path: Path) -> str:
 
 def floor_of(module: str) -> int:
     for i, (_, prefixes) in enumerate(FLOORS):
-        if any(module == p or module.startswith(p + ".") for p in prefixes):
+        if any(module == p or (p != "armftc" and module.startswith(p + "."))
+               for p in prefixes):
             return i
     return len(FLOORS) - 1
 

@@ -26,7 +26,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
-from armftc.campaign.run import row_columns, run_chunk
+from armftc.campaign.run import row_columns, run_spec_chunk
 from armftc.campaign.spec import CampaignSpec
 
 __all__ = ["run_campaign", "load_results", "read_manifest", "chunks_of", "CampaignResult"]
@@ -39,8 +39,8 @@ def _versions() -> dict:
     import mujoco
     import numpy
 
-    import armftc
-    return {"armftc": armftc.__version__, "mujoco": mujoco.__version__,
+    from armftc._version import __version__
+    return {"armftc": __version__, "mujoco": mujoco.__version__,
             "numpy": numpy.__version__}
 
 
@@ -145,11 +145,6 @@ def _done(out: Path) -> set[int]:
 
 def chunks_of(indices: list[int], size: int) -> list[list[int]]:
     return [indices[i:i + size] for i in range(0, len(indices), size)]
-
-
-def _run_chunk(spec_dict: dict, indices: list[int]) -> list[dict]:
-    spec = CampaignSpec.from_dict(spec_dict)
-    return run_chunk(spec, indices)
 
 
 class _InterruptGuard:
@@ -296,7 +291,7 @@ def _execute(spec_dict, chunks, finished, *, backend, ray_address, workers, retr
                                       retries=retries)
     elif workers == 0:
         for chunk in chunks:
-            finished(_run_chunk(spec_dict, chunk))
+            finished(run_spec_chunk(spec_dict, chunk))
     else:
         _run_local(spec_dict, chunks, finished, workers=workers, retries=retries, state=state)
 
@@ -309,7 +304,7 @@ def _run_local(spec_dict, chunks, finished, *, workers, retries, state) -> None:
     while pending:
         pool = ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=ctx,
                                    initializer=_worker_init)
-        futures = {pool.submit(_run_chunk, spec_dict, list(c)): c for c in pending}
+        futures = {pool.submit(run_spec_chunk, spec_dict, list(c)): c for c in pending}
         broken = False
         try:
             remaining = set(futures)

@@ -18,14 +18,14 @@ def run_chunks(spec_dict: dict, chunks: list[list[int]], finished, *,
     names a cluster. Returns the number of chunks retried (Ray does not say: 0)."""
     import ray
 
-    from armftc.campaign.execute import _run_chunk
+    from armftc.campaign.run import run_spec_chunk
 
     started = False
     if not ray.is_initialized():
         ray.init(address=address, include_dashboard=False, log_to_driver=False,
                  configure_logging=False)
         started = True
-    task = ray.remote(max_retries=retries)(_run_chunk)
+    task = ray.remote(max_retries=retries)(run_spec_chunk)
     pending = [task.remote(spec_dict, chunk) for chunk in chunks]
     try:
         while pending:

@@ -50,8 +50,8 @@ def build_run(spec: CampaignSpec, index: int, *, plant: bool = True) -> RunSetup
     """Plant, controller, reference, disturbance and initial pose of run ``index``
     (``plant=False``: without building the plant and its vehicle, for a batch, which
     simulates ``drawn.params`` on a plant of its own)."""
-    import armftc
     from armftc.controllers import make_controller
+    from armftc.model.disturbances import PaperDisturbance, make_disturbance
 
     run = spec.run(index)
     f = run.factors
@@ -69,8 +69,8 @@ def build_run(spec: CampaignSpec, index: int, *, plant: bool = True) -> RunSetup
         plant, vehicle = make_vehicle_plant(plant_name, drawn.params, dt=spec.dt,
                                             options=spec.plant_options(f))
     controller = make_controller(f["controller"], nominal)   # designed on the nominal vehicle
-    disturbance = armftc.make_disturbance(f.get("disturbance", "paper"))
-    if isinstance(disturbance, armftc.PaperDisturbance) and drawn.disturbance_scale != 1.0:
+    disturbance = make_disturbance(f.get("disturbance", "paper"))
+    if isinstance(disturbance, PaperDisturbance) and drawn.disturbance_scale != 1.0:
         disturbance = dataclasses.replace(disturbance, amplitude=tuple(
             drawn.disturbance_scale * a for a in disturbance.amplitude))
     eta0 = np.asarray(spec.eta0, dtype=float) + drawn.eta0_offset
@@ -202,3 +202,9 @@ def _finish_row(spec, row, result, error, setup, wall_s) -> dict:
     row["metrics_json"] = json.dumps({k: v for k, v in metrics.items() if k not in WALL_KEYS})
     row["path_xyz"] = [] if result is None else flown_path(result)
     return {k: row[k] for k in row_columns(spec)}
+
+
+def run_spec_chunk(spec_dict: dict, indices: list[int]) -> list[dict]:
+    """:func:`run_chunk` of a spec sent as a dict: what a worker process or a Ray task
+    runs (a dict pickles without the spec's file)."""
+    return run_chunk(CampaignSpec.from_dict(spec_dict), indices)

@@ -38,7 +38,6 @@ vehicles, and any run can be rebuilt alone from the spec and its index.
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import math
 import re
 import tomllib

@@ -58,21 +58,6 @@ _EXTRA_KEYS = ("thrust", "thrust_setpoint", "wrench", "allocation_scale", "curre
                "seen_eta")
 
 
-def extra_widths(plant, noise: bool) -> dict[str, int]:
-    """The extra series of a run on ``plant``: with thrusters, each thruster's force and
-    set-point, the achieved body wrench (6) and the allocation's scale; with a current, the
-    water's world velocity; with sensor noise, the pose the controller saw."""
-    out = {}
-    th = getattr(plant, "thrusters", None)
-    if th is not None:
-        out.update(thrust=th.n, thrust_setpoint=th.n, wrench=6, allocation_scale=1)
-    if getattr(plant, "current", None) is not None:
-        out["current"] = 3
-    if noise:
-        out["seen_eta"] = 4
-    return out
-
-
 def columns(nnu: int, telemetry: dict, extras: dict | None = None) -> dict[str, slice]:
     """Column slices of a row for a plant with ``nnu`` body velocities and a controller
     whose telemetry layout is ``telemetry`` (name -> (start, stop) of its state), then the
@@ -358,116 +343,16 @@ def closed_loop_rise(
 BUILTIN_LOOPS = {K.armftc_law: closed_loop_armftc, K.rise_law: closed_loop_rise}
 
 
-# ----------------------------------------------------------------------------- Python side
+# ----------------------------------------------------------------------------- placeholders
 _NONE1 = np.zeros(1)
 _NONE2 = np.zeros((1, 1))
 _NONE_I = np.zeros(2, dtype=np.int32)[::2]   # strided, like MjData.warning.number
 _NONE_WS = K.mj_workspace(1)
 _NONE_MJX = (np.zeros(K.ENV_SIZE), np.zeros((1, 6)), np.zeros((1, 3)), np.zeros(1))
-_NO_NOISE = (False, np.zeros(E.SN_SIZE), np.zeros(4, dtype=np.int64))
-
-
-def plant_args(plant) -> tuple | None:
-    """The kernel arguments of a built-in plant (its own arrays, advanced in place), or None
-    for any other plant."""
-    from armftc.plants.mujoco import MujocoPlant
-    from armftc.plants.simplified import SimplifiedPlant
-
-    if type(plant) is SimplifiedPlant:
-        return (PLANT_SIMPLIFIED, plant._state, plant._mp, plant._ws,
-                0, 0, 0, 4, _NONE1, _NONE1, _NONE1, _NONE1, _NONE2, _NONE2, _NONE2, _NONE_I,
-                _NONE1, _NONE_WS, _NONE_MJX, plant._fx)
-    if type(plant) is MujocoPlant:
-        qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat, warning = plant._views
-        return (PLANT_MUJOCO, _NONE1, _NONE1, _NONE1,
-                plant.model._address, plant.data._address, plant._body, plant.nv, qvel,
-                qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat, plant.data.xquat, warning,
-                plant._hp, plant._wsv, plant._mjx, plant._fx)
-    return None
-
-
-def controller_args(controller):
-    """The :class:`~armftc.controllers.compiled.ControllerKernel` of a compiled controller
-    (one whose ``__call__`` is CompiledController's), or None."""
-    from armftc.controllers.compiled import CompiledController
-
-    if isinstance(controller, CompiledController) and \
-            type(controller).__call__ is CompiledController.__call__:
-        return controller.kernel()
-    return None
-
-
-class Fused:
-    """The compiled closed loop of one (plant, controller, reference, disturbance), all of
-    them built-in; :meth:`build` returns None when one is not."""
-
-    def __init__(self, plant, pargs, cargs, rargs, dargs, noise=None):
-        self.plant = plant
-        self.pargs, self.cargs, self.rargs, self.dargs = pargs, cargs, rargs, dargs
-        self.nnu = len(plant.nu)
-        self.columns = columns(self.nnu, cargs.telemetry,
-                               extra_widths(plant, noise is not None))
-        self.c_ext = extra_offsets(self.columns)
-        self.width = max(sl.stop for sl in self.columns.values())
-        self.tel_idx = telemetry_index(cargs.telemetry)
-        self.s_lo = cargs.telemetry["s"][0] if "s" in cargs.telemetry else -1
-        self.noise = _NO_NOISE if noise is None else (True, *noise.packed())
-        self.buf = np.zeros(96)
-        self.steps = np.zeros(1, dtype=np.int64)
-
-    @classmethod
-    def build(cls, plant, controller, reference, noise=None) -> "Fused | None":
-        from armftc.model.disturbances import compiled_disturbance
-        from armftc.model.references import compiled_reference
-
-        pargs, cargs = plant_args(plant), controller_args(controller)
-        rargs, dargs = compiled_reference(reference), compiled_disturbance(plant.disturbance)
-        if pargs is None or cargs is None or rargs is None or dargs is None:
-            return None
-        return cls(plant, pargs, cargs, rargs, dargs, noise)
-
-    def run(self, k0, k1, n_rows, decimation, t0, control_dt, substeps, reach_threshold,
-            capsize_rad, rows, row0, acc) -> tuple[int, int]:
-        """Control steps k0 .. k1 - 1 (see closed_loop); the plant's clock and last forces
-        follow."""
-        plant = self.plant
-        self.steps[0] = plant._n_steps
-        c = self.cargs
-        loop = BUILTIN_LOOPS.get(c.law)
-        law = () if loop is not None else (c.law,)
-        loop = closed_loop if loop is None else loop
-        status, k = loop(
-            k0, k1, n_rows, decimation, t0, control_dt, substeps, plant.dt, self.steps,
-            *self.pargs, plant._tau_max, *law, c.params, c.state, self.tel_idx, self.s_lo,
-            self.rargs[0], self.rargs[1], self.dargs[0], self.dargs[1], *self.noise,
-            self.c_ext, reach_threshold, capsize_rad, rows, row0, acc, self.buf)
-        b = self.buf
-        steps = int(self.steps[0])
-        if status in (1, 2):      # the step that raised does not count, as in Plant.step
-            steps -= 1
-        plant._n_steps = steps
-        plant.t = steps * plant.dt
-        if k > k0 or status:
-            plant.tau_commanded = b[28:32].copy()
-            plant.tau_applied = b[32:36].copy()
-            plant.tau_disturbance = b[36:40].copy()
-        return int(status), int(k)
-
-    def error(self, status: int, k: int, controller_name: str) -> BaseException:
-        """The exception of a failed span, as the per-step plant would have raised it."""
-        from armftc.errors import SimulationDivergedError
-
-        plant = self.plant
-        if status == 4:
-            return SimulationDivergedError(plant.t, plant.state_vector(),
-                                           f"non-finite command tau = {self.buf[28:32]}")
-        if status == 5:
-            from armftc.controllers.compiled import law_error
-            return ValueError(law_error(controller_name, int(self.buf[60]), plant.t))
-        if status == 3:
-            return SimulationDivergedError(plant.t, plant.state_vector())
-        try:
-            plant.raise_status(status, plant.t + plant.dt)
-        except BaseException as exc:  # noqa: BLE001 - returned, raised by the caller
-            return exc
-        return RuntimeError(f"closed loop stopped with status {status}")
+#: what a plant that is not the 4-DOF model passes for its arrays
+NO_SIMPLIFIED = (_NONE1, _NONE1, _NONE1)
+#: what a plant that is not a MuJoCo one passes for MuJoCo's model, data and views
+NO_MUJOCO = (0, 0, 0, 4, _NONE1, _NONE1, _NONE1, _NONE1, _NONE2, _NONE2, _NONE2, _NONE_I,
+             _NONE1, _NONE_WS, _NONE_MJX)
+#: the noise arguments of a run without sensor noise
+NO_NOISE = (False, np.zeros(E.SN_SIZE), np.zeros(4, dtype=np.int64))

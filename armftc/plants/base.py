@@ -104,6 +104,22 @@ class Plant(abc.ABC):
         if not np.all(np.isfinite(state)):
             raise SimulationDivergedError(self.t, state)
 
+    @property
+    def steps_taken(self) -> int:
+        """Plant steps since the last reset (the clock is ``steps_taken * dt``)."""
+        return self._n_steps
+
+    def kernel_advanced(self, steps: int, forces=None) -> None:
+        """The compiled loop advanced this plant's arrays to ``steps`` steps since the reset;
+        ``forces``: its last [tau_commanded, tau_applied, tau_disturbance] (12,), or None
+        when it took no control step."""
+        self._n_steps = steps
+        self.t = steps * self.dt
+        if forces is not None:
+            self.tau_commanded = np.array(forces[0:4])
+            self.tau_applied = np.array(forces[4:8])
+            self.tau_disturbance = np.array(forces[8:12])
+
     def saturated(self) -> np.ndarray:
         """Boolean (4,): which axes were saturated in the last step (thrusters: every
         commanded axis when the allocation had to scale the command down)."""

@@ -150,6 +150,17 @@ class MujocoPlant(Plant):
         self._hp = self.hydrodynamics.packed
         self.reset()
 
+    def kernel_args(self) -> tuple:
+        """The compiled loop's plant arguments (:mod:`armftc.engine.loop`): MuJoCo's model and
+        data by address, live views of the data, this plant's arrays and its per-axis
+        limits."""
+        from armftc.engine import loop as L
+        qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat, warning = self._views
+        return (L.PLANT_MUJOCO, *L.NO_SIMPLIFIED, self.model._address, self.data._address,
+                self._body, self.nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat,
+                self.data.xquat, warning, self._hp, self._wsv, self._mjx, self._fx,
+                self._tau_max)
+
     # ------------------------------------------------------------------ state
     def _nu_shapes(self):
         return ((4,), (6,)) if self.dof == 6 else ((4,),)

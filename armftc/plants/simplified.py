@@ -41,6 +41,13 @@ class SimplifiedPlant(Plant):
         self._ws = np.zeros(64)
         self._buf = np.zeros(8)
 
+    def kernel_args(self) -> tuple:
+        """The compiled loop's plant arguments (:mod:`armftc.engine.loop`): this plant's own
+        arrays, advanced in place, and its per-axis limits."""
+        from armftc.engine import loop as L
+        return (L.PLANT_SIMPLIFIED, self._state, self._mp, self._ws, *L.NO_MUJOCO, self._fx,
+                self._tau_max)
+
     def _reset(self, eta, nu):
         self._reset_effects()
         self._state[0:4] = eta

@@ -101,46 +101,20 @@ def _check_threads(threads) -> int:
 
 
 def _plant_factory(plant: str, params: AUVParams, dt: float, model, options=None):
-    """A function of (vehicle params) -> plant ready for that vehicle, one per thread."""
+    """A function of (vehicle params) -> plant ready for that vehicle, one per thread
+    (:func:`armftc.sim.factory.plant_builder`)."""
     import dataclasses as dc
 
-    import armftc
-    from armftc.plants.mujoco import MujocoPlant
-    from armftc.sim.factory import PlantOptions
-    from armftc.vehicles.vehicle import VEHICLE_MODELS
+    from armftc.sim.factory import PlantOptions, plant_builder
 
     opts = PlantOptions() if options is None else options
-    if not isinstance(opts, PlantOptions):
-        raise ValueError(f"options: expected armftc.sim.factory.PlantOptions, got "
-                         f"{type(opts).__name__}")
-    if model is not None:
+    if isinstance(opts, PlantOptions) and model is not None:
         opts = dc.replace(opts, model=model)
-    current = opts.current_model()
-    if plant == "simplified":
-        # the simplified plant has no MJCF of its own: a given model only brings its
-        # thrusters (their geometry and limits), as in make_vehicle_plant
-        if opts.model is not None and opts.actuators != "thrusters":
-            raise ValueError("model: the simplified plant has no MJCF model; a model only "
-                             "brings its thrusters (actuators 'thrusters')")
-        th = opts.thrusters(None if opts.model is None else
-                            armftc.Vehicle.load(opts.model, params=params, dof=6))
-        return lambda p: armftc.make_plant("simplified", p, dt=dt, thrusters=th,
-                                           current=current)
-    dof = 4 if plant == "mujoco-4dof" else 6
-    vehicle = armftc.Vehicle.load(VEHICLE_MODELS[opts.vehicle][dof] if opts.model is None
-                                  else opts.model, params=params, dof=dof)
-    th = opts.thrusters(vehicle)
-    local = threading.local()
-
-    def get(p):
-        mine = getattr(local, "plant", None)
-        if mine is None:
-            mine = local.plant = MujocoPlant(dt=dt, dof=dof, vehicle=vehicle, thrusters=th,
-                                             current=current)
-        if p is not mine.params:
-            mine.set_params(p)
-        return mine
-    return get
+    if plant == "simplified" and isinstance(opts, PlantOptions) and opts.model is not None \
+            and opts.actuators != "thrusters":
+        raise ValueError("model: the simplified plant has no MJCF model; a model only "
+                         "brings its thrusters (actuators 'thrusters')")
+    return plant_builder(plant, params, dt=dt, options=opts, per_thread=True)[0]
 
 
 def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
@@ -167,7 +141,7 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
     Raises ValueError for bad arguments (before anything runs); a vehicle's own failure
     is reported in ``errors`` instead.
     """
-    import armftc
+    from armftc.sim.runner import control_steps, simulate
 
     if plant not in PLANTS:
         raise ValueError(f"unknown plant {plant!r}; expected one of {', '.join(PLANTS)}")
@@ -191,7 +165,7 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
     get_plant = _plant_factory(plant, base, dt, model, options)
     # arguments that simulate would reject are rejected once, before any thread starts
     probe = get_plant(base)
-    armftc.sim.runner.control_steps(probe.dt if control_dt is None else control_dt, probe.dt)
+    control_steps(probe.dt if control_dt is None else control_dt, probe.dt)
     if not isinstance(duration, (int, float)) or not math.isfinite(duration) or duration <= 0:
         raise ValueError(f"duration: expected a finite number of seconds > 0, got {duration!r}")
 
@@ -213,7 +187,7 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
             keep = KeepResult()
             try:
                 p = get_plant(base if r.params is None else r.params)
-                armftc.simulate(p, r.controller, r.reference, duration,
+                simulate(p, r.controller, r.reference, duration,
                                 disturbance=r.disturbance, control_dt=control_dt,
                                 eta0=r.eta0, nu0=r.nu0, observers=[keep],
                                 reach_threshold=reach_threshold, decimation=decimation,

@@ -14,7 +14,7 @@ from armftc.model.params import PRESETS, AUVParams
 from armftc.model.references import Helix
 from armftc.vehicles import ACTUATORS
 
-__all__ = ["PlantOptions", "make_vehicle_plant", "helix_for", "HELICES", "DEFAULT_HOLD",
+__all__ = ["PlantOptions", "plant_builder", "make_vehicle_plant", "helix_for", "HELICES", "DEFAULT_HOLD",
            "ACTUATORS"]
 
 
@@ -88,27 +88,66 @@ class PlantOptions:
         return Thrusters.from_vehicle(six, hold=self.hold)
 
 
-def make_vehicle_plant(plant: str, params: AUVParams | None = None, *, dt: float = 1e-3,
-                       options: PlantOptions | None = None, disturbance=None, **kw):
-    """(plant, vehicle) for the plant name and ``options`` (or ``PlantOptions(**kw)``):
-    ``params`` default to the preset's; the vehicle (an :class:`armftc.Vehicle`, also for
-    the simplified plant, which is drawn with it) carries the MJCF and ``params``."""
-    import armftc
-    from armftc.plants import PLANTS
+def plant_builder(plant: str, params: AUVParams | None = None, *, dt: float = 1e-3,
+                  options: PlantOptions | None = None, disturbance=None,
+                  per_thread: bool = False):
+    """``(build, vehicle)``: the one way every command, campaign and batch makes a plant.
+
+    ``build(p)`` returns a plant of ``plant`` (a name of :data:`armftc.plants.PLANTS`) for
+    the vehicle parameters ``p``, with the options' actuators and current; ``vehicle`` is
+    the MJCF vehicle it simulates (for the simplified plant: the 6-DOF model it is drawn
+    with and whose thrusters it allocates to), loaded with ``params`` (default: the
+    preset's). ``per_thread``: the MuJoCo plants are built once per thread and given each
+    ``p`` with ``set_params`` (what a batch does), instead of one plant per call.
+    """
+    from armftc.plants import PLANTS, make_plant
     from armftc.vehicles.vehicle import VEHICLE_MODELS, Vehicle
 
-    opts = PlantOptions(**kw) if options is None else options
+    opts = PlantOptions() if options is None else options
+    if not isinstance(opts, PlantOptions):
+        raise ValueError(f"options: expected armftc.sim.factory.PlantOptions, got "
+                         f"{type(opts).__name__}")
     if plant not in PLANTS:
         raise ValueError(f"unknown plant {plant!r}; expected one of {', '.join(PLANTS)}")
     params = AUVParams.preset(opts.vehicle) if params is None else params
     dof = 4 if plant == "mujoco-4dof" else 6
     model = VEHICLE_MODELS[opts.vehicle][dof] if opts.model is None else opts.model
     vehicle = Vehicle.load(model, params=params, dof=dof)
-    current = opts.current_model()
+    thrusters, current = opts.thrusters(vehicle), opts.current_model()
     if plant == "simplified":
-        p = armftc.make_plant("simplified", params, dt=dt, disturbance=disturbance,
-                              thrusters=opts.thrusters(vehicle), current=current)
-    else:
-        p = armftc.make_plant(plant, dt=dt, vehicle=vehicle, disturbance=disturbance,
-                              thrusters=opts.thrusters(vehicle), current=current)
-    return p, vehicle
+        def build(p):
+            return make_plant("simplified", p, dt=dt, disturbance=disturbance,
+                              thrusters=thrusters, current=current)
+        return build, vehicle
+
+    def fresh():
+        return make_plant(plant, dt=dt, vehicle=vehicle, disturbance=disturbance,
+                          thrusters=thrusters, current=current)
+    if not per_thread:
+        def build(p):
+            made = fresh()
+            if p is not vehicle.params:
+                made.set_params(p)
+            return made
+        return build, vehicle
+    import threading
+    local = threading.local()
+
+    def build(p):
+        mine = getattr(local, "plant", None)
+        if mine is None:
+            mine = local.plant = fresh()
+        if p is not mine.params:
+            mine.set_params(p)
+        return mine
+    return build, vehicle
+
+
+def make_vehicle_plant(plant: str, params: AUVParams | None = None, *, dt: float = 1e-3,
+                       options: PlantOptions | None = None, disturbance=None, **kw):
+    """(plant, vehicle) for the plant name and ``options`` (or ``PlantOptions(**kw)``):
+    ``params`` default to the preset's; the vehicle (an :class:`armftc.Vehicle`, also for
+    the simplified plant, which is drawn with it) carries the MJCF and ``params``."""
+    build, vehicle = plant_builder(plant, params, dt=dt, disturbance=disturbance,
+                                   options=PlantOptions(**kw) if options is None else options)
+    return build(vehicle.params), vehicle

@@ -97,7 +97,7 @@ class SimulationResult:
     #: Row index of the first row the arrays hold: 0, unless ``simulate(window=...)``
     #: kept only the latest rows (then row j is at index j - offset).
     offset: int = 0
-    #: Series of the real-vehicle effects present in the run (armftc.engine.loop.extra_widths):
+    #: Series of the real-vehicle effects present in the run (armftc.sim.adapter.extra_widths):
     #: "thrust", "thrust_setpoint" (N, n), "wrench" (N, 6) achieved, "allocation_scale"
     #: (N, 1), "current" (N, 3) world, "seen_eta" (N, 4) what the controller saw.
     extras: dict = dataclasses.field(default_factory=dict)
@@ -325,7 +325,8 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
         plant.reset(eta=reference(0.0).eta if eta0 is None else eta0, nu=nu0)
     controller.reset()
 
-    from armftc.engine.loop import Fused, extra_widths, new_acc
+    from armftc.engine.loop import new_acc
+    from armftc.sim.adapter import Fused, extra_widths
     fused = (Fused.build(plant, controller, reference, sensor_noise) if engine == "auto"
              else None)
     n_kept = (n_rows + decimation - 1) // decimation

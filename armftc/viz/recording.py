@@ -169,7 +169,7 @@ def effects_layout(plant, sensor_noise=None) -> dict:
 
         make_blueprint(telemetry=..., has_video=..., **effects_layout(plant, noise))
     """
-    from armftc.engine.loop import extra_widths
+    from armftc.sim.adapter import extra_widths
     th = getattr(plant, "thrusters", None)
     return {"extras": extra_widths(plant, sensor_noise is not None),
             "thrusters": () if th is None else tuple(th.names)}
@@ -184,7 +184,7 @@ def make_blueprint(*, telemetry=(), has_video: bool = False, extras=None,
     blue, violet); the series names are logged with the data.
 
     ``extras``: the run's real-vehicle effects, the keys of ``result.extras`` (a dict of
-    name -> width, as from ``armftc.engine.loop.extra_widths``, or a sequence of names;
+    name -> width, as from ``armftc.sim.adapter.extra_widths``, or a sequence of names;
     None or empty: none, and the layout is the one above). With "thrust": a "thrusters"
     tab (every thruster's force, one tab per thruster with its set-point and limits, and
     the allocation scale); with "wrench": the achieved wrench in each thrust tab and two

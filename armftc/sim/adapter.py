@@ -1,0 +1,114 @@
+"""From objects to the compiled loop's arguments, and back: the one place that knows how a
+plant, a controller, a reference and a disturbance travel into :mod:`armftc.engine.loop`.
+
+Each built-in plant hands its kernel arguments over through ``kernel_args()`` and takes the
+loop's clock and last forces back through ``kernel_advanced()``; a compiled controller
+through ``kernel()``; references and disturbances through their ``compiled_*`` functions.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from armftc.engine import loop as L
+
+__all__ = ["Fused", "controller_args", "extra_widths"]
+
+
+def extra_widths(plant, noise: bool) -> dict[str, int]:
+    """The extra series of a run on ``plant``: with thrusters, each thruster's force and
+    set-point, the achieved body wrench (6) and the allocation's scale; with a current, the
+    water's world velocity; with sensor noise, the pose the controller saw."""
+    out = {}
+    th = getattr(plant, "thrusters", None)
+    if th is not None:
+        out.update(thrust=th.n, thrust_setpoint=th.n, wrench=6, allocation_scale=1)
+    if getattr(plant, "current", None) is not None:
+        out["current"] = 3
+    if noise:
+        out["seen_eta"] = 4
+    return out
+
+
+
+def controller_args(controller):
+    """The :class:`~armftc.controllers.compiled.ControllerKernel` of a compiled controller
+    (one whose ``__call__`` is CompiledController's), or None."""
+    from armftc.controllers.compiled import CompiledController
+
+    if isinstance(controller, CompiledController) and \
+            type(controller).__call__ is CompiledController.__call__:
+        return controller.kernel()
+    return None
+
+
+class Fused:
+    """The compiled closed loop of one (plant, controller, reference, disturbance), all of
+    them built-in; :meth:`build` returns None when one is not."""
+
+    def __init__(self, plant, pargs, cargs, rargs, dargs, noise=None):
+        self.plant = plant
+        self.pargs, self.cargs, self.rargs, self.dargs = pargs, cargs, rargs, dargs
+        self.nnu = len(plant.nu)
+        self.columns = L.columns(self.nnu, cargs.telemetry,
+                               extra_widths(plant, noise is not None))
+        self.c_ext = L.extra_offsets(self.columns)
+        self.width = max(sl.stop for sl in self.columns.values())
+        self.tel_idx = L.telemetry_index(cargs.telemetry)
+        self.s_lo = cargs.telemetry["s"][0] if "s" in cargs.telemetry else -1
+        self.noise = L.NO_NOISE if noise is None else (True, *noise.packed())
+        self.buf = np.zeros(96)
+        self.steps = np.zeros(1, dtype=np.int64)
+
+    @classmethod
+    def build(cls, plant, controller, reference, noise=None) -> "Fused | None":
+        from armftc.model.disturbances import compiled_disturbance
+        from armftc.model.references import compiled_reference
+
+        pargs = plant.kernel_args() if hasattr(plant, "kernel_args") else None
+        cargs = controller_args(controller)
+        rargs, dargs = compiled_reference(reference), compiled_disturbance(plant.disturbance)
+        if pargs is None or cargs is None or rargs is None or dargs is None:
+            return None
+        return cls(plant, pargs, cargs, rargs, dargs, noise)
+
+    def run(self, k0, k1, n_rows, decimation, t0, control_dt, substeps, reach_threshold,
+            capsize_rad, rows, row0, acc) -> tuple[int, int]:
+        """Control steps k0 .. k1 - 1 (see closed_loop); the plant's clock and last forces
+        follow."""
+        plant = self.plant
+        self.steps[0] = plant.steps_taken
+        c = self.cargs
+        loop = L.BUILTIN_LOOPS.get(c.law)
+        law = () if loop is not None else (c.law,)
+        loop = L.closed_loop if loop is None else loop
+        status, k = loop(
+            k0, k1, n_rows, decimation, t0, control_dt, substeps, plant.dt, self.steps,
+            *self.pargs, *law, c.params, c.state, self.tel_idx, self.s_lo,
+            self.rargs[0], self.rargs[1], self.dargs[0], self.dargs[1], *self.noise,
+            self.c_ext, reach_threshold, capsize_rad, rows, row0, acc, self.buf)
+        b = self.buf
+        steps = int(self.steps[0])
+        if status in (1, 2):      # the step that raised does not count, as in Plant.step
+            steps -= 1
+        plant.kernel_advanced(steps, b[28:40] if (k > k0 or status) else None)
+        return int(status), int(k)
+
+    def error(self, status: int, k: int, controller_name: str) -> BaseException:
+        """The exception of a failed span, as the per-step plant would have raised it."""
+        from armftc.errors import SimulationDivergedError
+
+        plant = self.plant
+        if status == 4:
+            return SimulationDivergedError(plant.t, plant.state_vector(),
+                                           f"non-finite command tau = {self.buf[28:32]}")
+        if status == 5:
+            from armftc.controllers.compiled import law_error
+            return ValueError(law_error(controller_name, int(self.buf[60]), plant.t))
+        if status == 3:
+            return SimulationDivergedError(plant.t, plant.state_vector())
+        try:
+            plant.raise_status(status, plant.t + plant.dt)
+        except BaseException as exc:  # noqa: BLE001 - returned, raised by the caller
+            return exc
+        return RuntimeError(f"closed loop stopped with status {status}")
