@@ -1,14 +1,12 @@
 """The engine's speed, in one run: per-step cost against MuJoCo's floor and against the
-previous (numpy) implementation, the single-run real-time factors of every plant and
-controller, and the batch throughput against N and the number of threads.
+Python loop (the same kernels stepped from Python), the single-run real-time factors of
+every plant and controller, and the batch throughput against N and the number of threads.
 
     python benchmarks/bench_engine.py                 # everything (about 4 minutes)
     python benchmarks/bench_engine.py --quick         # shorter runs, N up to 1024
     python benchmarks/bench_engine.py --memory 1000   # peak RSS of a batch of 1000 x 60 s
 
-A plain script, not a test. The previous implementation is the frozen copy in
-``tests/previous`` (commit f9e4e7a's plants, laws and runner loop), timed in the same
-process on the same machine.
+A plain script, not a test.
 """
 
 from __future__ import annotations
@@ -27,8 +25,6 @@ import armftc
 from armftc.sim.batch import BatchRun, simulate_batch
 from armftc.controllers import make_controller
 from armftc.engine import kernels as K
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 PLANTS = ("simplified", "mujoco-4dof", "mujoco")
 CONTROLLERS = ("known", "armftc", "rise")
@@ -61,19 +57,6 @@ def floor_us(steps: int = 20000) -> tuple[float, float]:
     t0 = time.perf_counter()
     bare(m._address, d._address, steps)
     return py, _us(time.perf_counter() - t0, steps)
-
-
-def previous_us(plant: str, controller: str, duration: float) -> float:
-    """Microseconds per control step of the previous implementation (tests/previous)."""
-    from previous import (controllers_armftc, controllers_rise, disturbances, plants_mujoco,
-                          plants_simplified, references, runner)
-    p = (plants_simplified.SimplifiedPlant() if plant == "simplified"
-         else plants_mujoco.MujocoPlant(dof=4 if plant == "mujoco-4dof" else 6))
-    c = {"known": controllers_armftc.KnownParameterFTC, "armftc": controllers_armftc.ARMFTC,
-         "rise": controllers_rise.RISE}[controller]()
-    r = runner.simulate(p, c, references.Helix(), duration,
-                        disturbance=disturbances.PaperDisturbance(), eta0=(0, 1, 0, 0))
-    return _us(r.metrics["wall_time_s"], r.n)
 
 
 def single(plant: str, controller: str, duration: float, engine: str = "auto") -> float:
@@ -135,16 +118,15 @@ def main() -> None:
 
     print(f"\nsingle run, {dur:g} s helix with the paper's disturbance: us per 1 ms control "
           "step (all included) and real-time factor")
-    print(f"{'plant':<12} {'controller':<8} {'previous':>9} {'python':>8} {'compiled':>9} "
+    print(f"{'plant':<12} {'controller':<8} {'python':>8} {'compiled':>9} "
           f"{'RTF':>6} {'speed-up':>9} {'x floor':>8}")
     for plant in PLANTS:
         for ctrl in CONTROLLERS:
-            prev = previous_us(plant, ctrl, min(dur, 5.0))
             slow = single(plant, ctrl, min(dur, 5.0), engine="python")
             fast = single(plant, ctrl, dur)
             fl = f"{fast / nb:8.1f}" if plant != "simplified" else f"{'-':>8}"
-            print(f"{plant:<12} {ctrl:<8} {prev:9.1f} {slow:8.1f} {fast:9.2f} "
-                  f"{1e3 / fast:6.0f} {prev / fast:8.0f}x {fl}")
+            print(f"{plant:<12} {ctrl:<8} {slow:8.1f} {fast:9.2f} "
+                  f"{1e3 / fast:6.0f} {slow / fast:8.0f}x {fl}")
 
     print("\nbatch: ARM-FTC on the 6-DOF plant, each vehicle its own mass, rows every 0.1 s; "
           "M vehicle-steps per second")

@@ -1,6 +1,7 @@
 """The compiled engine (armftc.engine, armftc.sim.batch): the compiled loop against the Python
-loop, against the previous numpy implementation (tests/previous), batches against single
-runs, and the memory-bounding options against full runs."""
+loop, against the golden trajectories of the numpy implementation it replaced
+(tests/golden), batches against single runs, and the memory-bounding options against full
+runs."""
 
 from __future__ import annotations
 
@@ -102,17 +103,28 @@ def test_python_loop_runs_a_user_disturbance_and_reference_like_the_built_ins():
         _same_rows(fast, slow)
 
 
-# ============================================================== the previous implementation
-def _previous(plant, controller, duration):
-    sys.path.insert(0, str(ROOT / "tests"))
-    from previous import (controllers_armftc, controllers_rise, disturbances, plants_mujoco,
-                          plants_simplified, references, runner)
-    p = (plants_simplified.SimplifiedPlant() if plant == "simplified"
-         else plants_mujoco.MujocoPlant(dof=4 if plant == "mujoco-4dof" else 6))
-    c = {"known": controllers_armftc.KnownParameterFTC, "armftc": controllers_armftc.ARMFTC,
-         "rise": controllers_rise.RISE}[controller]()
-    return runner.simulate(p, c, references.Helix(), duration,
-                           disturbance=disturbances.PaperDisturbance(), eta0=(0, 1, 0, 0))
+# ============================================================== the golden trajectories
+#: The 60 s helix of every plant and controller as the numpy implementation that the engine
+#: replaced flew it, every 0.1 s, with its metrics and outcomes (tests/golden/make_golden.py,
+#: which records the commit and the MuJoCo and numpy it ran on).
+GOLDEN = ROOT / "tests" / "golden" / "helix.npz"
+_GOLDEN_FIELDS = ("eta", "eta_dot", "nu", "quat", "tau_cmd", "tau_applied")
+
+
+def _golden(plant, controller):
+    """(rows, meta) of the golden run: field -> (rows, width) every meta["every"] steps."""
+    import json
+    with np.load(GOLDEN) as z:
+        meta = json.loads(str(z["meta"]))
+        rows = {f: z[f"{plant}/{controller}/{f}"] for f in _GOLDEN_FIELDS + ("t",)}
+    return rows, meta
+
+
+def _golden_diff(new, gold, every, n):
+    """Largest difference between the run and the golden rows over its first n steps."""
+    m = len(range(0, n, every))
+    return max(float(np.max(np.abs(getattr(new, f)[:n:every] - gold[f][:m])))
+               for f in _GOLDEN_FIELDS)
 
 
 def _max_diff(a, b, n):
@@ -134,12 +146,12 @@ def _roundoff_bar(plant, controller, duration, new):
     this loop carries a change of the last bit of the initial pose (y = 1 + 2^-52, or
     x = 1e-16), measured here, in this build, and never less than ROUNDOFF_FLOOR.
 
-    The engine and the previous implementation compute the same sums in different orders
+    The engine and the implementation it replaced compute the same sums in different orders
     (numpy's BLAS and SIMD powers against the kernels' loops; MuJoCo's Python bindings against
     its C API), so they differ by a few units of round-off at every step, and the closed loop
     carries each such difference as it carries a difference in the initial state. How much
     it amplifies them depends on the trajectory and on MuJoCo's own operation order, which
-    changes between releases: mujoco-4dof ARM-FTC is 1.40e-9 from the previous code over 60 s
+    changes between releases: mujoco-4dof ARM-FTC is 1.40e-9 from the replaced code over 60 s
     with mujoco 4.1.0, where one ulp of y moves it 1.01e-9 (3e-12 to 3e-11 elsewhere, and
     with 4.0.1). A fixed bar (1e-9 before) failed on the new MuJoCo for no bug."""
     eta0 = np.array([0.0, 1.0, 0.0, 0.0])
@@ -154,14 +166,20 @@ def _roundoff_bar(plant, controller, duration, new):
 
 @pytest.mark.parametrize("plant", PLANTS)
 @pytest.mark.parametrize("controller", CONTROLLERS)
-def test_engine_reproduces_the_previous_implementation(plant, controller):
-    """5 s of every plant and controller against the numpy implementation the engine
-    replaced (tests/previous), within the loop's own round-off sensitivity (_roundoff_bar;
-    measured at most 3.6e-12 apart, against bars of 1e-10)."""
-    new, old = _run(plant, controller, 5.0), _previous(plant, controller, 5.0)
-    assert _max_diff(new, old, 5000) <= _roundoff_bar(plant, controller, 5.0, new)
+def test_engine_reproduces_the_golden_trajectories(plant, controller):
+    """5 s of every plant and controller against the golden rows of the implementation the
+    engine replaced, within the loop's own round-off sensitivity (_roundoff_bar): the two
+    compute the same sums in other orders, in another MuJoCo and numpy build when the golden
+    file was made elsewhere, and the loop carries those differences as it carries a change
+    of the last bit of the initial pose. A bug moves a trajectory by 1e-6 or more."""
+    gold, meta = _golden(plant, controller)
+    new = _run(plant, controller, 5.0)
+    np.testing.assert_array_equal(new.t[:5000:meta["every"]], gold["t"][:50])
+    assert _golden_diff(new, gold, meta["every"], 5000) <= \
+        _roundoff_bar(plant, controller, 5.0, new)
+    old = meta[f"{plant}/{controller}/metrics5"]
     for k in ("rms_error", "max_abs_error", "control_effort"):
-        np.testing.assert_allclose(new.metrics[k], old.metrics[k], rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(new.metrics[k], old[k], rtol=1e-9, atol=1e-12)
 
 
 @pytest.mark.slow
@@ -169,30 +187,37 @@ def test_engine_reproduces_the_previous_implementation(plant, controller):
     ("simplified", "known"), ("simplified", "armftc"), ("simplified", "rise"),
     ("mujoco-4dof", "known"), ("mujoco-4dof", "armftc"), ("mujoco-4dof", "rise"),
     ("mujoco", "known")])
-def test_engine_reproduces_the_previous_implementation_over_60_s(plant, controller):
+def test_engine_reproduces_the_golden_trajectories_over_60_s(plant, controller):
     """The whole 60 s helix of every run that does not capsize, within the loop's round-off
-    sensitivity (_roundoff_bar): measured at most 3.4e-11 apart with mujoco 4.0.1, and
-    1.4e-9 (mujoco-4dof ARM-FTC, against 1.0e-9 from one ulp of the initial y) with 4.1.0."""
-    new, old = _run(plant, controller, 60.0), _previous(plant, controller, 60.0)
-    assert _max_diff(new, old, 60000) <= _roundoff_bar(plant, controller, 60.0, new)
-    np.testing.assert_allclose(new.metrics["rms_error"], old.metrics["rms_error"], rtol=1e-9)
+    sensitivity (_roundoff_bar): the engine and the implementation it replaced were at most
+    3.4e-11 apart with mujoco 4.0.1, and 1.4e-9 (mujoco-4dof ARM-FTC, against 1.0e-9 from
+    one ulp of the initial y) with 4.1.0; the same tracking metrics to 1e-9."""
+    gold, meta = _golden(plant, controller)
+    new = _run(plant, controller, 60.0)
+    assert meta[f"{plant}/{controller}/outcome"]["kind"] != "capsized"
+    assert _golden_diff(new, gold, meta["every"], 60000) <= \
+        _roundoff_bar(plant, controller, 60.0, new)
+    np.testing.assert_allclose(new.metrics["rms_error"],
+                               meta[f"{plant}/{controller}/metrics60"]["rms_error"], rtol=1e-9)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("controller", ["armftc", "rise"])
 def test_capsizing_runs_agree_until_the_capsize_and_capsize_at_the_same_time(controller):
     """ARM-FTC and RISE on the 6-DOF plant roll over; after that the motion is chaotic and
-    round-off differences grow to metres (the previous implementation itself moves its
-    RMS x error from 4.01 to 3.46 m for a change of 2e-16 in the initial y, or to 3.48 m
-    with OpenBLAS's Haswell kernels: docs/results.md). What must hold: the trajectories
-    agree within the loop's round-off sensitivity over the first 15 s, and the capsize comes
-    at the same control step."""
+    round-off differences grow to metres (the replaced implementation itself moved its RMS
+    x error from 4.01 to 3.46 m for a change of 2e-16 in the initial y, or to 3.48 m with
+    OpenBLAS's Haswell kernels: docs/results.md). What must hold: the trajectories agree
+    with the golden rows within the loop's round-off sensitivity over the first 15 s, and
+    the capsize comes at the same control step."""
     from armftc.sim.outcome import classify
-    new, old = _run("mujoco", controller, 60.0), _previous("mujoco", controller, 60.0)
-    assert _max_diff(new, old, 15000) <= _roundoff_bar("mujoco", controller, 15.0, new)
-    a, b = classify(new), classify(old)
-    assert a.kind == b.kind == "capsized"
-    assert a.t == pytest.approx(b.t, abs=1e-12)
+    gold, meta = _golden("mujoco", controller)
+    new = _run("mujoco", controller, 60.0)
+    assert _golden_diff(new, gold, meta["every"], 15000) <= \
+        _roundoff_bar("mujoco", controller, 15.0, new)
+    a, b = classify(new), meta[f"mujoco/{controller}/outcome"]
+    assert a.kind == b["kind"] == "capsized"
+    assert a.t == pytest.approx(b["t"], abs=1e-12)
 
 
 # ============================================================== the 9-row table
