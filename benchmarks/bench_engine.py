@@ -14,9 +14,7 @@ from __future__ import annotations
 import argparse
 import os
 import resource
-import sys
 import time
-from pathlib import Path
 
 import mujoco
 import numpy as np
