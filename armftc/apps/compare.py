@@ -26,10 +26,10 @@ from pathlib import Path
 
 from armftc.apps.cli import positive_float, positive_int, run_main
 from armftc.model.params import PRESETS
-from armftc.sim.factory import ACTUATORS
+from armftc.controllers import CONTROLLERS
+from armftc.plants import PLANTS
+from armftc.vehicles import ACTUATORS
 
-PLANTS = ("simplified", "mujoco-4dof", "mujoco")
-CONTROLLERS = ("known", "armftc", "rise")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -21,12 +21,13 @@ from pathlib import Path
 from types import SimpleNamespace
 
 from armftc.model.params import PRESETS
-from armftc.sim.factory import ACTUATORS, DEFAULT_HOLD
+from armftc.plants import PLANTS
+from armftc.sim.factory import DEFAULT_HOLD
+from armftc.vehicles import ACTUATORS
 from armftc.outputs import close_recording
 from armftc.apps.cli import nonnegative_float, nonnegative_int, positive_float, positive_int, \
     prog_name, run_main
 
-PLANTS = ("simplified", "mujoco-4dof", "mujoco")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -21,7 +21,9 @@ from armftc.controllers.rise import RISE, RISEGains
 __all__ = ["Controller", "State", "ARMFTC", "ARMFTCGains", "KnownParameterFTC", "RISE",
            "RISEGains", "CONTROLLERS", "make_controller", "parse_gains", "load_object"]
 
-CONTROLLERS = {"armftc": ARMFTC, "known": KnownParameterFTC, "rise": RISE}
+#: The built-in controllers by name, in the order tables list them (the known-parameter
+#: variant, adaptive ARM-FTC, the RISE baseline).
+CONTROLLERS = {"known": KnownParameterFTC, "armftc": ARMFTC, "rise": RISE}
 
 
 def load_object(spec: str):

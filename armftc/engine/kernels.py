@@ -28,6 +28,7 @@ import numba as nb
 import numpy as np
 
 from armftc.engine import _capi
+from armftc.engine.layout import DIST_PAPER, REF_HELIX
 
 _jit = nb.njit(cache=True, nogil=True, error_model="numpy")
 _TWO_PI = 2.0 * math.pi
@@ -64,8 +65,8 @@ def helix(t, p, eta, eta_dot, eta_ddot):
 
 @_jit
 def reference(kind, t, p, eta, eta_dot, eta_ddot):
-    """kind 0: helix(p); kind 1: constant pose p[:4]."""
-    if kind == 0:
+    """kind REF_HELIX: helix(p); REF_CONSTANT: constant pose p[:4]."""
+    if kind == REF_HELIX:
         helix(t, p, eta, eta_dot, eta_ddot)
     else:
         for i in range(4):
@@ -86,8 +87,8 @@ def paper_disturbance(t, eta, a, out):
 
 @_jit
 def disturbance(kind, t, eta, a, out):
-    """kind 0: none (zeros); kind 1: the paper's, amplitudes a (4,)."""
-    if kind == 1:
+    """kind DIST_NONE: none (zeros); DIST_PAPER: the paper's, amplitudes a (4,)."""
+    if kind == DIST_PAPER:
         paper_disturbance(t, eta, a, out)
     else:
         for i in range(4):

@@ -18,7 +18,7 @@ second half, max |e|, saturated steps, sum of tau_applied^2, max |roll| and |pit
 row with ||s|| above the reaching threshold, whether every ||s|| was finite, and the first
 row whose |roll| or |pitch| exceeds the capsize limit (with both angles there).
 
-Status codes (``STATUS``): 0 ran the span, 1 MuJoCo warning, 2 coupled mass matrix not
+Status codes (``armftc.engine.layout.STATUS``): 0 ran the span, 1 MuJoCo warning, 2 coupled mass matrix not
 positive definite, 3 non-finite state after a plant step, 4 non-finite command, 5 time went
 backwards in the controller.
 """
@@ -35,13 +35,8 @@ from armftc.engine.kernels import _jit
 
 import numba as nb
 
-# plant, reference and disturbance kinds
-PLANT_SIMPLIFIED, PLANT_MUJOCO = 0, 1
-REF_HELIX, REF_CONSTANT = 0, 1
-DIST_NONE, DIST_PAPER = 0, 1
-
-STATUS = {0: "ok", 1: "MuJoCo warning", 2: "mass matrix not positive definite",
-          3: "non-finite state", 4: "non-finite command", 5: "time went backwards"}
+from armftc.engine.layout import (DIST_NONE, PLANT_MUJOCO, ST_NONFINITE_COMMAND,
+                                  ST_NONFINITE_STATE, ST_OK, ST_TIME_BACKWARDS)
 
 #: (name, width) of the row columns before nu and the telemetry
 _FIXED = (("t", 1), ("eta", 4), ("eta_dot", 4), ("eta_d", 4), ("eta_d_dot", 4), ("e", 4),
@@ -179,7 +174,7 @@ def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
     indices recorded in each row; ``s_lo``: where the sliding variable s (4,) starts in the
     state (-1: none). ``noise_on``, ``sn``, ``sn_rng``: sensor noise on what the law sees.
     ``c_ext``: the extra columns (X_*). ``buf`` (96,): scratch. Returns (status, k): k is
-    the first control step not finished (k1 when the span ran), status as in STATUS."""
+    the first control step not finished (k1 when the span ran), status as in armftc.engine.layout.STATUS."""
     eta, eta_dot, nu4, rpy = buf[0:4], buf[4:8], buf[8:12], buf[12:16]
     r_eta, r_dot, r_ddot = buf[16:20], buf[20:24], buf[24:28]
     tau, tau_a, tau_u = buf[28:32], buf[32:36], buf[36:40]
@@ -212,7 +207,7 @@ def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
             bad = law(t, eta, eta_dot, nu4, r_eta, r_dot, r_ddot, tau_max, lp, cs, tau)
         if bad:
             buf[60] = bad
-            return 5, k
+            return ST_TIME_BACKWARDS, k
         keep = k % decimation == 0
         j = k // decimation
         if keep:
@@ -257,7 +252,7 @@ def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
             _put(row, c_ext[X_SEEN], m_eta, 4)
         # the plant over one control period
         if not _finite(tau):
-            return 4, k
+            return ST_NONFINITE_COMMAND, k
         for sub in range(substeps):
             tp = steps[0] * dt
             if plant_kind == PLANT_MUJOCO:
@@ -279,7 +274,7 @@ def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
                         and math.isfinite(K.mj_yaw(ws))):
                     for i in range(4):
                         tau_a[i] = fx_tau_a[i]
-                    return 3, k
+                    return ST_NONFINITE_STATE, k
             else:
                 E.simplified_step_full(tp, dt, sstate[0:4], sstate[4:8], tau, tau_max, mp,
                                        dist_kind, dist_p, tau_u, sws, fx)
@@ -287,7 +282,7 @@ def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
                 if not _finite(sstate):
                     for i in range(4):
                         tau_a[i] = fx_tau_a[i]
-                    return 3, k
+                    return ST_NONFINITE_STATE, k
         for i in range(4):
             tau_a[i] = fx_tau_a[i]
         # row k is complete: its statistics count
@@ -303,7 +298,7 @@ def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
             _put(row, c_ext[X_SETPOINT], ctrl, ctrl.shape[0])
             _put(row, c_ext[X_WRENCH], ach, 6)
             _put(row, c_ext[X_SCALE], aux, 1)
-    return 0, k1
+    return ST_OK, k1
 
 
 # closed_loop with armftc's own laws fixed: module-level kernels that numba caches on disk

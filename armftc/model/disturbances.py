@@ -50,11 +50,12 @@ class NoDisturbance:
 def compiled_disturbance(disturbance) -> tuple[int, np.ndarray] | None:
     """(kind, parameters) of the compiled kernel that computes ``disturbance``
     (:func:`armftc.engine.kernels.disturbance`), or None for any other callable. None (no
-    disturbance) is kind 0."""
+    disturbance) is DIST_NONE."""
+    from armftc.engine.layout import DIST_NONE, DIST_PAPER
     if disturbance is None or type(disturbance) is NoDisturbance:
-        return 0, np.zeros(4)
+        return DIST_NONE, np.zeros(4)
     if type(disturbance) is PaperDisturbance:
-        return 1, np.asarray(disturbance.amplitude, dtype=float)
+        return DIST_PAPER, np.asarray(disturbance.amplitude, dtype=float)
     return None
 
 

@@ -72,8 +72,9 @@ class Constant:
 def compiled_reference(reference) -> tuple[int, np.ndarray] | None:
     """(kind, parameters) of the compiled kernel that computes ``reference``
     (:func:`armftc.engine.kernels.reference`), or None for any other callable."""
+    from armftc.engine.layout import REF_CONSTANT, REF_HELIX
     if type(reference) is Helix:
-        return 0, reference.packed
+        return REF_HELIX, reference.packed
     if type(reference) is Constant:
-        return 1, np.array(reference.eta, dtype=float)
+        return REF_CONSTANT, np.array(reference.eta, dtype=float)
     return None

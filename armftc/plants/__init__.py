@@ -2,17 +2,16 @@
 
 from __future__ import annotations
 
-from armftc.plants.base import Plant
-from armftc.plants.simplified import SimplifiedPlant
-
 __all__ = ["Plant", "SimplifiedPlant", "MujocoPlant", "make_plant", "PLANTS"]
+
+_CLASSES = {"Plant": "base", "SimplifiedPlant": "simplified", "MujocoPlant": "mujoco"}
 
 
 def __getattr__(name: str):
-    # MujocoPlant is imported lazily so that ``import armftc`` does not import mujoco.
-    if name == "MujocoPlant":
-        from armftc.plants.mujoco import MujocoPlant
-        return MujocoPlant
+    # the classes on first use, so that the names (PLANTS) import without the engine
+    if name in _CLASSES:
+        import importlib
+        return getattr(importlib.import_module(f"armftc.plants.{_CLASSES[name]}"), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
@@ -20,10 +19,11 @@ def __getattr__(name: str):
 PLANTS = ("simplified", "mujoco-4dof", "mujoco")
 
 
-def make_plant(name: str, params=None, *, dt: float = 1e-3, disturbance=None, **kwargs) -> Plant:
+def make_plant(name: str, params=None, *, dt: float = 1e-3, disturbance=None, **kwargs):
     """Plant by name: "simplified" (numpy 4-DOF), "mujoco-4dof" (MuJoCo, roll and pitch
     removed) or "mujoco" (6-DOF MuJoCo free body)."""
     if name == "simplified":
+        from armftc.plants.simplified import SimplifiedPlant
         extra = set(kwargs) - {"thrusters", "current"}
         if extra:
             raise ValueError(f"make_plant('simplified'): unexpected options {sorted(extra)}")

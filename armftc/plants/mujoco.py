@@ -154,9 +154,10 @@ class MujocoPlant(Plant):
         """The compiled loop's plant arguments (:mod:`armftc.engine.loop`): MuJoCo's model and
         data by address, live views of the data, this plant's arrays and its per-axis
         limits."""
+        from armftc.engine import layout as Y
         from armftc.engine import loop as L
         qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat, warning = self._views
-        return (L.PLANT_MUJOCO, *L.NO_SIMPLIFIED, self.model._address, self.data._address,
+        return (Y.PLANT_MUJOCO, *L.NO_SIMPLIFIED, self.model._address, self.data._address,
                 self._body, self.nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat,
                 self.data.xquat, warning, self._hp, self._wsv, self._mjx, self._fx,
                 self._tau_max)
@@ -222,13 +223,14 @@ class MujocoPlant(Plant):
             self.raise_status(status, self.t + self.dt)
 
     def raise_status(self, status: int, t: float) -> None:
-        """The error of a kernel status (:data:`armftc.engine.loop.STATUS`) at time t."""
+        """The error of a kernel status (:data:`armftc.engine.layout.STATUS`) at time t."""
+        from armftc.engine.layout import ST_MUJOCO_WARNING, ST_NOT_POSITIVE_DEFINITE
         d = self.data
-        if status == 1:
+        if status == ST_MUJOCO_WARNING:
             names = [mujoco.mjtWarning(i).name for i, n in enumerate(d.warning.number) if n]
             raise SimulationDivergedError(t, self.state_vector(),
                                           f"MuJoCo warning {', '.join(names)}")
-        if status == 2:
+        if status == ST_NOT_POSITIVE_DEFINITE:
             raise np.linalg.LinAlgError(
                 "joint-space mass matrix with added mass is not positive definite")
         raise SimulationDivergedError(t, self.state_vector())

@@ -44,8 +44,9 @@ class SimplifiedPlant(Plant):
     def kernel_args(self) -> tuple:
         """The compiled loop's plant arguments (:mod:`armftc.engine.loop`): this plant's own
         arrays, advanced in place, and its per-axis limits."""
+        from armftc.engine import layout as Y
         from armftc.engine import loop as L
-        return (L.PLANT_SIMPLIFIED, self._state, self._mp, self._ws, *L.NO_MUJOCO, self._fx,
+        return (Y.PLANT_SIMPLIFIED, self._state, self._mp, self._ws, *L.NO_MUJOCO, self._fx,
                 self._tau_max)
 
     def _reset(self, eta, nu):

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from armftc.engine import layout as Y
 from armftc.engine import loop as L
 
 __all__ = ["Fused", "controller_args", "extra_widths"]
@@ -89,7 +90,8 @@ class Fused:
             self.c_ext, reach_threshold, capsize_rad, rows, row0, acc, self.buf)
         b = self.buf
         steps = int(self.steps[0])
-        if status in (1, 2):      # the step that raised does not count, as in Plant.step
+        if status in (Y.ST_MUJOCO_WARNING, Y.ST_NOT_POSITIVE_DEFINITE):
+            # the step that raised does not count, as in Plant.step
             steps -= 1
         plant.kernel_advanced(steps, b[28:40] if (k > k0 or status) else None)
         return int(status), int(k)
@@ -99,13 +101,13 @@ class Fused:
         from armftc.errors import SimulationDivergedError
 
         plant = self.plant
-        if status == 4:
+        if status == Y.ST_NONFINITE_COMMAND:
             return SimulationDivergedError(plant.t, plant.state_vector(),
                                            f"non-finite command tau = {self.buf[28:32]}")
-        if status == 5:
+        if status == Y.ST_TIME_BACKWARDS:
             from armftc.controllers.compiled import law_error
             return ValueError(law_error(controller_name, int(self.buf[60]), plant.t))
-        if status == 3:
+        if status == Y.ST_NONFINITE_STATE:
             return SimulationDivergedError(plant.t, plant.state_vector())
         try:
             plant.raise_status(status, plant.t + plant.dt)

@@ -40,8 +40,8 @@ from armftc.sim.runner import KeepResult
 
 __all__ = ["BatchRun", "BatchResult", "simulate_batch", "PLANTS"]
 
-#: Plants a batch can simulate.
-PLANTS = ("simplified", "mujoco-4dof", "mujoco")
+from armftc.plants import PLANTS  # noqa: E402 - re-exported: the plants a batch simulates
+
 
 
 @dataclasses.dataclass
