@@ -19,3 +19,32 @@ STATUS = {ST_OK: "ok", ST_MUJOCO_WARNING: "MuJoCo warning",
           ST_NOT_POSITIVE_DEFINITE: "mass matrix not positive definite",
           ST_NONFINITE_STATE: "non-finite state", ST_NONFINITE_COMMAND: "non-finite command",
           ST_TIME_BACKWARDS: "time went backwards"}
+
+
+# ----------------------------------------------------------------------------- bundles
+# The closed loop's arguments travel as these named tuples (numba types each field on its
+# own, so a bundle costs nothing at run time); every field keeps the meaning its name says
+# in armftc.engine.loop.closed_loop.
+from collections import namedtuple  # noqa: E402
+
+#: the control steps k0 .. k1 - 1 to run, the rows kept, the clock: ``steps`` (1,) int64 is
+#: the plant's step count (its time is steps * dt), advanced by the loop
+Span = namedtuple("Span", "k0 k1 n_rows decimation t0 control_dt substeps dt steps")
+#: the 4-DOF model's arrays: state [eta, q] (8,), model parameters, RK4 workspace
+Simplified = namedtuple("Simplified", "state mp ws")
+#: a MuJoCo plant: model and data by address, the body, nv, live views of MjData, the
+#: hydrodynamic parameters, the workspace and the environment arrays (armftc.engine.effects)
+Mujoco = namedtuple("Mujoco", "model data body nv qvel qfrc_applied qfrc_passive qfrc_bias "
+                              "xpos xmat xquat warning hp ws mjx")
+#: one plant: its kind (PLANT_*), both kinds' arrays (placeholders for the other), its
+#: actuator and current arrays ``fx`` (armftc.engine.effects) and its per-axis limits
+PlantArgs = namedtuple("PlantArgs", "kind simplified mujoco fx tau_max")
+#: a compiled law's constants and state, the state indices kept in each row (telemetry),
+#: where the sliding variable s (4,) starts in the state (-1: none)
+LawArgs = namedtuple("LawArgs", "params state tel_idx s_lo")
+#: the reference and the disturbance (kind, parameters), and sensor noise on what the law
+#: sees (on, sigma and bias, generator state)
+Signals = namedtuple("Signals", "ref_kind ref_p dist_kind dist_p noise_on sn sn_rng")
+#: where results go: the extra columns' offsets, the reaching threshold, the capsize angle,
+#: the rows (row j = k // decimation at rows[j - row0]), the online statistics, scratch (96,)
+Outputs = namedtuple("Outputs", "c_ext reach_threshold capsize_rad rows row0 acc buf")

@@ -36,7 +36,8 @@ from armftc.engine.kernels import _jit
 import numba as nb
 
 from armftc.engine.layout import (DIST_NONE, PLANT_MUJOCO, ST_NONFINITE_COMMAND,
-                                  ST_NONFINITE_STATE, ST_OK, ST_TIME_BACKWARDS)
+                                  ST_NONFINITE_STATE, ST_OK, ST_TIME_BACKWARDS, Mujoco,
+                                  Simplified)
 
 #: (name, width) of the row columns before nu and the telemetry
 _FIXED = (("t", 1), ("eta", 4), ("eta_dot", 4), ("eta_d", 4), ("eta_d_dot", 4), ("e", 4),
@@ -157,24 +158,20 @@ def _put(row, c, src, n):
 
 
 @nb.njit(nogil=True, error_model="numpy")
-def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
-                plant_kind, sstate, mp, sws,
-                ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat,
-                xquat, warning, hp, ws, mjx, fx,
-                tau_max, law, lp, cs, tel_idx, s_lo,
-                ref_kind, ref_p, dist_kind, dist_p, noise_on, sn, sn_rng, c_ext,
-                reach_threshold, capsize_rad, rows, row0, acc, buf):
-    """Run control steps k0 .. k1 - 1 of one vehicle (module docstring); row j = k //
-    decimation is written at rows[j - row0].
-
-    ``steps`` (1,) int64: the plant's step count (its time is steps dt), advanced here.
-    ``mjx``, ``fx``: the MuJoCo plant's environment arrays and the plant's actuator and
-    current arrays (armftc.engine.effects). ``law``, ``lp``, ``cs``: the compiled control
-    law, its constants and its state (armftc.controllers.compiled); ``tel_idx``: the state
-    indices recorded in each row; ``s_lo``: where the sliding variable s (4,) starts in the
-    state (-1: none). ``noise_on``, ``sn``, ``sn_rng``: sensor noise on what the law sees.
-    ``c_ext``: the extra columns (X_*). ``buf`` (96,): scratch. Returns (status, k): k is
-    the first control step not finished (k1 when the span ran), status as in armftc.engine.layout.STATUS."""
+def closed_loop(span, plant, law, la, sig, out):
+    """Run control steps span.k0 .. span.k1 - 1 of one vehicle (module docstring) with the
+    compiled control ``law``; the arguments are the bundles of :mod:`armftc.engine.layout`
+    (Span, PlantArgs, LawArgs, Signals, Outputs). Returns (status, k): k is the first
+    control step not finished (k1 when the span ran), status as in
+    armftc.engine.layout.STATUS."""
+    k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps = span
+    plant_kind, simp, mj, fx, tau_max = plant
+    sstate, mp, sws = simp
+    ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat, xquat, \
+        warning, hp, ws, mjx = mj
+    lp, cs, tel_idx, s_lo = la
+    ref_kind, ref_p, dist_kind, dist_p, noise_on, sn, sn_rng = sig
+    c_ext, reach_threshold, capsize_rad, rows, row0, acc, buf = out
     eta, eta_dot, nu4, rpy = buf[0:4], buf[4:8], buf[8:12], buf[12:16]
     r_eta, r_dot, r_ddot = buf[16:20], buf[20:24], buf[24:28]
     tau, tau_a, tau_u = buf[28:32], buf[32:36], buf[36:40]
@@ -301,37 +298,17 @@ def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
     return ST_OK, k1
 
 
-# closed_loop with armftc's own laws fixed: module-level kernels that numba caches on disk
-# (a law passed as an argument, as for a user's compiled controller, compiles the loop
-# again in every process)
+# closed_loop with armftc's own laws fixed: module-level kernels that numba caches on disk.
+# A law passed as an argument (a user's compiled controller) makes the loop's signature hold
+# a function type, which numba's cache cannot key on: that loop compiles in every process.
 @_jit
-def closed_loop_armftc(
-        k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps, plant_kind, sstate,
-        mp, sws, ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat,
-        xquat, warning, hp, ws, mjx, fx, tau_max, lp, cs, tel_idx, s_lo, ref_kind, ref_p,
-        dist_kind, dist_p, noise_on, sn, sn_rng, c_ext, reach_threshold, capsize_rad, rows,
-        row0, acc, buf):
-    return closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps, plant_kind,
-                       sstate, mp, sws, ma, da, body, nv, qvel, qfrc_applied, qfrc_passive,
-                       qfrc_bias, xpos, xmat, xquat, warning, hp, ws, mjx, fx, tau_max,
-                       K.armftc_law, lp, cs, tel_idx, s_lo, ref_kind, ref_p, dist_kind, dist_p,
-                       noise_on, sn, sn_rng, c_ext, reach_threshold, capsize_rad, rows, row0,
-                       acc, buf)
+def closed_loop_armftc(span, plant, la, sig, out):
+    return closed_loop(span, plant, K.armftc_law, la, sig, out)
 
 
 @_jit
-def closed_loop_rise(
-        k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps, plant_kind, sstate,
-        mp, sws, ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat,
-        xquat, warning, hp, ws, mjx, fx, tau_max, lp, cs, tel_idx, s_lo, ref_kind, ref_p,
-        dist_kind, dist_p, noise_on, sn, sn_rng, c_ext, reach_threshold, capsize_rad, rows,
-        row0, acc, buf):
-    return closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps, plant_kind,
-                       sstate, mp, sws, ma, da, body, nv, qvel, qfrc_applied, qfrc_passive,
-                       qfrc_bias, xpos, xmat, xquat, warning, hp, ws, mjx, fx, tau_max,
-                       K.rise_law, lp, cs, tel_idx, s_lo, ref_kind, ref_p, dist_kind, dist_p,
-                       noise_on, sn, sn_rng, c_ext, reach_threshold, capsize_rad, rows, row0,
-                       acc, buf)
+def closed_loop_rise(span, plant, la, sig, out):
+    return closed_loop(span, plant, K.rise_law, la, sig, out)
 
 
 #: the cached loop of each built-in law
@@ -345,9 +322,9 @@ _NONE_I = np.zeros(2, dtype=np.int32)[::2]   # strided, like MjData.warning.numb
 _NONE_WS = K.mj_workspace(1)
 _NONE_MJX = (np.zeros(K.ENV_SIZE), np.zeros((1, 6)), np.zeros((1, 3)), np.zeros(1))
 #: what a plant that is not the 4-DOF model passes for its arrays
-NO_SIMPLIFIED = (_NONE1, _NONE1, _NONE1)
+NO_SIMPLIFIED = Simplified(_NONE1, _NONE1, _NONE1)
 #: what a plant that is not a MuJoCo one passes for MuJoCo's model, data and views
-NO_MUJOCO = (0, 0, 0, 4, _NONE1, _NONE1, _NONE1, _NONE1, _NONE2, _NONE2, _NONE2, _NONE_I,
-             _NONE1, _NONE_WS, _NONE_MJX)
+NO_MUJOCO = Mujoco(0, 0, 0, 4, _NONE1, _NONE1, _NONE1, _NONE1, _NONE2, _NONE2, _NONE2,
+                   _NONE_I, _NONE1, _NONE_WS, _NONE_MJX)
 #: the noise arguments of a run without sensor noise
 NO_NOISE = (False, np.zeros(E.SN_SIZE), np.zeros(4, dtype=np.int64))

@@ -157,10 +157,10 @@ class MujocoPlant(Plant):
         from armftc.engine import layout as Y
         from armftc.engine import loop as L
         qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat, warning = self._views
-        return (Y.PLANT_MUJOCO, *L.NO_SIMPLIFIED, self.model._address, self.data._address,
-                self._body, self.nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat,
-                self.data.xquat, warning, self._hp, self._wsv, self._mjx, self._fx,
-                self._tau_max)
+        mj = Y.Mujoco(self.model._address, self.data._address, self._body, self.nv, qvel,
+                      qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat, self.data.xquat,
+                      warning, self._hp, self._wsv, self._mjx)
+        return Y.PlantArgs(Y.PLANT_MUJOCO, L.NO_SIMPLIFIED, mj, self._fx, self._tau_max)
 
     # ------------------------------------------------------------------ state
     def _nu_shapes(self):

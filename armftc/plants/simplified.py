@@ -46,8 +46,8 @@ class SimplifiedPlant(Plant):
         arrays, advanced in place, and its per-axis limits."""
         from armftc.engine import layout as Y
         from armftc.engine import loop as L
-        return (Y.PLANT_SIMPLIFIED, self._state, self._mp, self._ws, *L.NO_MUJOCO, self._fx,
-                self._tau_max)
+        return Y.PlantArgs(Y.PLANT_SIMPLIFIED, Y.Simplified(self._state, self._mp, self._ws),
+                           L.NO_MUJOCO, self._fx, self._tau_max)
 
     def _reset(self, eta, nu):
         self._reset_effects()

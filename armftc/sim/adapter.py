@@ -58,6 +58,7 @@ class Fused:
         self.tel_idx = L.telemetry_index(cargs.telemetry)
         self.s_lo = cargs.telemetry["s"][0] if "s" in cargs.telemetry else -1
         self.noise = L.NO_NOISE if noise is None else (True, *noise.packed())
+        self.signals = Y.Signals(rargs[0], rargs[1], dargs[0], dargs[1], *self.noise)
         self.buf = np.zeros(96)
         self.steps = np.zeros(1, dtype=np.int64)
 
@@ -84,10 +85,10 @@ class Fused:
         law = () if loop is not None else (c.law,)
         loop = L.closed_loop if loop is None else loop
         status, k = loop(
-            k0, k1, n_rows, decimation, t0, control_dt, substeps, plant.dt, self.steps,
-            *self.pargs, *law, c.params, c.state, self.tel_idx, self.s_lo,
-            self.rargs[0], self.rargs[1], self.dargs[0], self.dargs[1], *self.noise,
-            self.c_ext, reach_threshold, capsize_rad, rows, row0, acc, self.buf)
+            Y.Span(k0, k1, n_rows, decimation, t0, control_dt, substeps, plant.dt, self.steps),
+            self.pargs, *law, Y.LawArgs(c.params, c.state, self.tel_idx, self.s_lo),
+            self.signals,
+            Y.Outputs(self.c_ext, reach_threshold, capsize_rad, rows, row0, acc, self.buf))
         b = self.buf
         steps = int(self.steps[0])
         if status in (Y.ST_MUJOCO_WARNING, Y.ST_NOT_POSITIVE_DEFINITE):
