@@ -32,68 +32,35 @@ N_PARAMS = 32
 
 
 def regressor(psi, q, eta_dot_r, eta_ddot_r, out: np.ndarray | None = None) -> np.ndarray:
-    """Z of shape (..., 4, 32).
+    """Z of shape (..., 4, 32), evaluated by the control law's own kernel
+    (:func:`armftc.engine.kernels.regressor`) at each point of the broadcast inputs.
 
     Args:
       psi: yaw (...,), rad.
       q: body velocity [u, v, w, r], (..., 4).
       eta_dot_r: reference velocity eta_dot + s, (..., 4), world frame.
       eta_ddot_r: reference acceleration eta_ddot + s_dot, (..., 4), world frame.
-      out: optional preallocated (..., 4, 32) array (zeroed here) to avoid allocation.
+      out: optional preallocated (..., 4, 32) array to write into.
     """
+    from armftc.engine.kernels import regressor as kernel
+
     psi = np.asarray(psi, dtype=float)
-    q = np.asarray(q, dtype=float)
-    v = np.asarray(eta_dot_r, dtype=float)
-    a = np.asarray(eta_ddot_r, dtype=float)
+    q, v, a = (np.asarray(x, dtype=float) for x in (q, eta_dot_r, eta_ddot_r))
+    for name, x in (("q", q), ("eta_dot_r", v), ("eta_ddot_r", a)):
+        if x.ndim == 0 or x.shape[-1] != 4:
+            raise ValueError(f"{name}: expected shape (..., 4), got {x.shape}")
     shape = np.broadcast_shapes(psi.shape, q.shape[:-1], v.shape[:-1], a.shape[:-1])
+    P = np.broadcast_to(psi, shape).reshape(-1)
+    Q, V, A = (np.ascontiguousarray(np.broadcast_to(x, shape + (4,)).reshape(-1, 4))
+               for x in (q, v, a))
+    Z = np.empty((P.size, 4, N_PARAMS))
+    for i in range(P.size):
+        kernel(float(P[i]), Q[i], V[i], A[i], Z[i])
+    Z = Z.reshape(shape + (4, N_PARAMS))
     if out is None:
-        Z = np.zeros(shape + (4, N_PARAMS))
-    else:
-        Z = out
-        Z[...] = 0.0
-    c, s = np.cos(psi), np.sin(psi)
-    cc, ss, cs = c * c, s * s, c * s
-    u, sw, w, r = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    a1, a2, a3, a4 = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
-    v1, v2, v3, v4 = v[..., 0], v[..., 1], v[..., 2], v[..., 3]
-    uu, vv = u * np.abs(u), sw * np.abs(sw)
-    # Row 1 (x): columns 1-12.
-    Z[..., 0, 0] = a1 * cc
-    Z[..., 0, 1] = a1 * ss
-    Z[..., 0, 2] = a2 * cs
-    Z[..., 0, 3] = v1 * sw * cs
-    Z[..., 0, 4] = v1 * r * cs
-    Z[..., 0, 5] = v1 * cc
-    Z[..., 0, 6] = v1 * ss
-    Z[..., 0, 7] = v2 * r * cc
-    Z[..., 0, 8] = v2 * r * ss
-    Z[..., 0, 9] = v2 * cs
-    Z[..., 0, 10] = uu * c
-    Z[..., 0, 11] = vv * s
-    # Row 2 (y): columns 13-23.
-    Z[..., 1, 12] = a1 * cs
-    Z[..., 1, 13] = a2 * cc
-    Z[..., 1, 14] = a2 * ss
-    Z[..., 1, 15] = v1 * r * cc
-    Z[..., 1, 16] = v1 * r * ss
-    Z[..., 1, 17] = v1 * cs
-    Z[..., 1, 18] = v2 * r * cs
-    Z[..., 1, 19] = v2 * cc
-    Z[..., 1, 20] = v2 * ss
-    Z[..., 1, 21] = uu * s
-    Z[..., 1, 22] = vv * c
-    # Row 3 (z): columns 24-26.
-    Z[..., 2, 23] = a3
-    Z[..., 2, 24] = v3
-    Z[..., 2, 25] = w * np.abs(u)
-    # Row 4 (psi): columns 27-32.
-    Z[..., 3, 26] = a4
-    Z[..., 3, 27] = v1 * sw * c
-    Z[..., 3, 28] = v2 * sw * s
-    Z[..., 3, 29] = v4 * u
-    Z[..., 3, 30] = v4
-    Z[..., 3, 31] = r * np.abs(r)
-    return Z
+        return Z
+    out[...] = Z
+    return out
 
 
 def heave_cross_fit(params: AUVParams, u, w) -> float:
