@@ -204,12 +204,12 @@ def actuate(th_on, tau, tau_max, tp, B6, Ba, lo, hi, normals, offsets, work, rpy
 
 
 @_jit
-def mj_step_full(ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat,
-                 warning, hp, wsv, tau, tau_max, tau_u, env, xfrc, xipos, qfrc_actuator, dt,
-                 fx):
-    """One MuJoCo plant step with its effects ``fx`` (MujocoPlant.effects): the actuator
-    stage (thrust set-points into ``ctrl`` = data.ctrl, whose lag MuJoCo integrates), the
-    current over the step, then ``mj_plant_step``. Returns its status."""
+def mj_step_full(mj, tau, tau_max, tau_u, dt, fx):
+    """One step of the MuJoCo plant ``mj`` (the Mujoco bundle of armftc.engine.layout) with
+    its effects ``fx`` (MujocoPlant.effects): the actuator stage (thrust set-points into
+    ``ctrl`` = data.ctrl, whose lag MuJoCo integrates), the current over the step, then
+    ``mj_plant_step``. Returns its status."""
+    body, xmat, wsv, env = mj[2], mj[9], mj[13], mj[14][0]
     cur, rng, th_on, tp, B6, Ba, lo, hi, normals, offsets, work, ctrl, act, ach, tau_a, aux = fx
     rpy = aux[12:15]
     if th_on and tp[TP_ROWS] == 6.0:              # the roll and pitch hold reads them
@@ -226,8 +226,7 @@ def mj_step_full(ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, 
     current_begin_step(cur, rng, dt)
     for i in range(6):
         env[i] = cur[i]
-    st = K.mj_plant_step(ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos,
-                         xmat, warning, hp, wsv, phys, tau_u, env, xfrc, xipos, qfrc_actuator)
+    st = K.mj_plant_step(mj, phys, tau_u)
     current_end_step(cur)
     return st
 

@@ -376,12 +376,12 @@ ENV_XFRC, ENV_ACTUATED = 6, 7
 
 
 @_jit
-def mj_plant_step(ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat,
-                  warning, hp, wsv, tau, tau_u, env, xfrc, xipos, qfrc_actuator):
-    """One step of the MuJoCo plant (MujocoPlant, docs/model.md section 8) under the applied
-    body command tau (4,) and the disturbance tau_u (4,), from a state that ``mj_prepare``
-    has seen (and leaving the next one prepared). Returns 0, or 1 if MuJoCo raised a
-    warning, or 2 if the coupled mass matrix is not positive definite.
+def mj_plant_step(mj, tau, tau_u):
+    """One step of the MuJoCo plant ``mj`` (the Mujoco bundle of armftc.engine.layout;
+    MujocoPlant, docs/model.md section 8) under the applied body command tau (4,) and the
+    disturbance tau_u (4,), from a state that ``mj_prepare`` has seen (and leaving the next
+    one prepared). Returns 0, or 1 if MuJoCo raised a warning, or 2 if the coupled mass
+    matrix is not positive definite.
 
     ``env`` (ENV_SIZE,): the water's velocity V_c (world, 3) and its rate (3): the drag and
     the added-mass Coriolis term see nu_r = nu - [R^T V_c; 0], and the added-mass reaction
@@ -390,6 +390,9 @@ def mj_plant_step(ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias,
     ``xfrc_applied`` of the body (at its centre of mass, world frame) or, with
     env[ENV_XFRC] = 0, to ``qfrc_applied``; with env[ENV_ACTUATED], the actuators' forces
     (``mj_fwdActuation``) join the coupled solve."""
+    ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat, _, warning, \
+        hp, wsv, mjx = mj
+    env, xfrc, xipos, qfrc_actuator = mjx
     jacp, jacr, jpd, jrd, T, mass, matrix, vecs, six, small, extra = wsv
     bb, f, wrench, wtmp, nu_dot, nu = six[0], six[1], six[2], six[3], six[4], six[5]
     nu_r, nudc, fw, mw = extra[0], extra[1], extra[2], extra[3]

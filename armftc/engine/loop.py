@@ -184,7 +184,6 @@ def closed_loop(span, plant, law, la, sig, out):
     tel_s = C_NU + nnu
     th_on = fx[2]
     act, ctrl, ach, fx_tau_a, aux, cur = fx[12], fx[11], fx[13], fx[14], fx[15], fx[0]
-    env, xfrc, xipos, qfrc_act = mjx
     for k in range(k0, k1):
         t = t0 + k * control_dt
         if plant_kind == PLANT_MUJOCO:
@@ -259,9 +258,7 @@ def closed_loop(span, plant, law, la, sig, out):
                     K.mj_readout(body, nnu == 6, xpos, xmat, xquat, ws, nv, s_eta, s_eta_dot,
                                  s_nu4, s_rpy)
                 K.disturbance(dist_kind, tp, eta if sub == 0 else s_eta, dist_p, tau_u)
-                st = E.mj_step_full(ma, da, body, nv, qvel, qfrc_applied, qfrc_passive,
-                                    qfrc_bias, xpos, xmat, warning, hp, ws, tau, tau_max, tau_u,
-                                    env, xfrc, xipos, qfrc_act, dt, fx)
+                st = E.mj_step_full(mj, tau, tau_max, tau_u, dt, fx)
                 steps[0] += 1
                 if st != 0:
                     for i in range(4):

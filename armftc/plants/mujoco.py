@@ -150,17 +150,22 @@ class MujocoPlant(Plant):
         self._hp = self.hydrodynamics.packed
         self.reset()
 
+    def _bundle(self):
+        """The kernels' Mujoco bundle (armftc.engine.layout) of this plant."""
+        from armftc.engine import layout as Y
+        qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat, warning = self._views
+        return Y.Mujoco(self.model._address, self.data._address, self._body, self.nv, qvel,
+                        qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat, self.data.xquat,
+                        warning, self._hp, self._wsv, self._mjx)
+
     def kernel_args(self) -> tuple:
         """The compiled loop's plant arguments (:mod:`armftc.engine.loop`): MuJoCo's model and
         data by address, live views of the data, this plant's arrays and its per-axis
         limits."""
         from armftc.engine import layout as Y
         from armftc.engine import loop as L
-        qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat, warning = self._views
-        mj = Y.Mujoco(self.model._address, self.data._address, self._body, self.nv, qvel,
-                      qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat, self.data.xquat,
-                      warning, self._hp, self._wsv, self._mjx)
-        return Y.PlantArgs(Y.PLANT_MUJOCO, L.NO_SIMPLIFIED, mj, self._fx, self._tau_max)
+        return Y.PlantArgs(Y.PLANT_MUJOCO, L.NO_SIMPLIFIED, self._bundle(), self._fx,
+                           self._tau_max)
 
     # ------------------------------------------------------------------ state
     def _nu_shapes(self):
@@ -213,11 +218,10 @@ class MujocoPlant(Plant):
         else:
             tau_u = self.disturbance_force(self.t, self.eta, self.nu4)
         self.tau_disturbance = tau_u
-        status = effects.mj_step_full(self.model._address, self.data._address, self._body,
-                                      self.nv, *self._views, self._hp, self._wsv,
+        status = effects.mj_step_full(self._bundle(),
                                       np.ascontiguousarray(self.tau_commanded, dtype=float),
                                       self._tau_max, np.ascontiguousarray(tau_u, dtype=float),
-                                      *self._mjx, self.dt, self._fx)
+                                      self.dt, self._fx)
         self.tau_applied = self._fx[14].copy()
         if status:
             self.raise_status(status, self.t + self.dt)
