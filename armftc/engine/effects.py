@@ -129,11 +129,14 @@ TP_SIZE = 8
 
 
 @_jit
-def thrusters_command(tp, Ba, lo, hi, normals, offsets, work, tau, rpy, p, q, wd, ctrl):
+def thrusters_command(th, tau, rpy, p, q, wd, ctrl):
     """Thruster set-points ``ctrl`` for the body command tau = [X, Y, Z, N]: the allocation
     (armftc.engine.allocation) of [X, Y, Z, N], or, with the roll and pitch hold, of
     [X, Y, Z, K, M, N] with K = -kp roll - kd p and M = -kp pitch - kd q. Returns the scale
-    s of the direction-preserving saturation (1: achieved)."""
+    s of the direction-preserving saturation (1: achieved). ``th``: the ThrusterArrays
+    bundle (armftc.engine.layout)."""
+    tp, Ba, lo, hi, normals, offsets, work = th.tp, th.Ba, th.lo, th.hi, th.normals, \
+        th.offsets, th.work
     if tp[TP_ROWS] == 6.0:
         kp, kd = tp[TP_KP], tp[TP_KD]
         wd[0] = tau[0]
@@ -181,18 +184,18 @@ AUX_SCALE = 0
 
 
 @_jit
-def actuate(th_on, tau, tau_max, tp, B6, Ba, lo, hi, normals, offsets, work, rpy, p, q, ctrl,
-            act, ach, tau_a, aux):
+def actuate(fx, tau, tau_max, rpy, p, q):
     """The actuator stage of a plant step. Ideal: tau_a = the clip of tau at tau_max, and
     the body force to apply (aux[8:12]) is tau_a. Thrusters: the set-points ``ctrl`` from
     the allocation of tau, the wrench ``ach`` (6,) of the thrusts ``act`` now, tau_a its
     [X, Y, Z, N]; aux[AUX_SCALE] the allocation's scale (thrusters only: the ideal
-    actuator's saturation is |tau| > tau_max, which the statistics test themselves)."""
+    actuator's saturation is |tau| > tau_max, which the statistics test themselves). ``fx``:
+    the plant's Effects bundle (armftc.engine.layout)."""
+    th_on, ctrl, act, ach, tau_a, aux = fx.th_on, fx.ctrl, fx.act, fx.ach, fx.tau_a, fx.aux
     phys = aux[8:12]
     if th_on:
-        aux[AUX_SCALE] = thrusters_command(tp, Ba, lo, hi, normals, offsets, work, tau, rpy,
-                                           p, q, aux[2:8], ctrl)
-        thrusters_wrench(B6, act, ach)
+        aux[AUX_SCALE] = thrusters_command(fx.th, tau, rpy, p, q, aux[2:8], ctrl)
+        thrusters_wrench(fx.th.B6, act, ach)
         tau_a[0] = ach[0]
         tau_a[1] = ach[1]
         tau_a[2] = ach[2]
@@ -210,15 +213,14 @@ def mj_step_full(mj, tau, tau_max, tau_u, dt, fx):
     ``ctrl`` = data.ctrl, whose lag MuJoCo integrates), the current over the step, then
     ``mj_plant_step``. Returns its status."""
     body, xmat, wsv, env = mj[2], mj[9], mj[13], mj[14][0]
-    cur, rng, th_on, tp, B6, Ba, lo, hi, normals, offsets, work, ctrl, act, ach, tau_a, aux = fx
+    cur, rng, th_on, th, ctrl, act, ach, tau_a, aux = fx
     rpy = aux[12:15]
-    if th_on and tp[TP_ROWS] == 6.0:              # the roll and pitch hold reads them
+    if th_on and th.tp[TP_ROWS] == 6.0:              # the roll and pitch hold reads them
         R = xmat[body]
         rpy[0] = K.roll_of(R)
         rpy[1] = K.pitch_of(R)
     nu6 = K.mj_nu6(wsv)
-    actuate(th_on, tau, tau_max, tp, B6, Ba, lo, hi, normals, offsets, work, rpy, nu6[3],
-            nu6[4], ctrl, act, ach, tau_a, aux)
+    actuate(fx, tau, tau_max, rpy, nu6[3], nu6[4])
     phys = aux[8:12]
     if th_on:
         for i in range(4):
@@ -236,15 +238,14 @@ def simplified_step_full(t, h, eta, q, tau, tau_max, mp, dist_kind, dist_p, tau_
     """One step of the 4-DOF plant with its effects ``fx`` (SimplifiedPlant.effects): the
     actuator stage, the current over the step, the RK4 step under the applied force, and
     the thrusters' lag (as MuJoCo's filterexact)."""
-    cur, rng, th_on, tp, B6, Ba, lo, hi, normals, offsets, work, ctrl, act, ach, tau_a, aux = fx
+    cur, rng, th_on, th, ctrl, act, ach, tau_a, aux = fx
     rpy = aux[12:15]
     rpy[0] = 0.0
     rpy[1] = 0.0
     rpy[2] = eta[3]
-    actuate(th_on, tau, tau_max, tp, B6, Ba, lo, hi, normals, offsets, work, rpy, 0.0, 0.0,
-            ctrl, act, ach, tau_a, aux)
+    actuate(fx, tau, tau_max, rpy, 0.0, 0.0)
     current_begin_step(cur, rng, h)
     K.simplified_step(t, h, eta, q, aux[8:12], mp, dist_kind, dist_p, tau_u_out, ws, cur)
     if th_on:
-        thrusters_lag(tp, ctrl, lo, hi, act, h)
+        thrusters_lag(th.tp, ctrl, th.lo, th.hi, act, h)
     current_end_step(cur)

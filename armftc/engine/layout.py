@@ -48,3 +48,11 @@ Signals = namedtuple("Signals", "ref_kind ref_p dist_kind dist_p noise_on sn sn_
 #: where results go: the extra columns' offsets, the reaching threshold, the capsize angle,
 #: the rows (row j = k // decimation at rows[j - row0]), the online statistics, scratch (96,)
 Outputs = namedtuple("Outputs", "c_ext reach_threshold capsize_rad rows row0 acc buf")
+#: a plant's thrusters for the kernels: packed parameters (armftc.engine.effects TP_*), the
+#: 6 x n wrench matrix, the allocation's matrix, limits, facet normals and offsets, scratch
+ThrusterArrays = namedtuple("ThrusterArrays", "tp B6 Ba lo hi normals offsets work")
+#: a plant's effects: the current and its generator, whether thrusters act, their arrays,
+#: the set-points (data.ctrl on the MuJoCo plants), the thrusts (data.act there), the
+#: achieved wrench (6,), the applied [X, Y, Z, N] (4,) and scratch ``aux``
+#: (armftc.engine.effects AUX_*)
+Effects = namedtuple("Effects", "cur rng th_on th ctrl act ach tau_a aux")

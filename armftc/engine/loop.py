@@ -182,8 +182,8 @@ def closed_loop(span, plant, law, la, sig, out):
     nnu = 6 if (plant_kind == PLANT_MUJOCO and nv == 6) else 4
     tail0 = n_rows // 2
     tel_s = C_NU + nnu
-    th_on = fx[2]
-    act, ctrl, ach, fx_tau_a, aux, cur = fx[12], fx[11], fx[13], fx[14], fx[15], fx[0]
+    th_on = fx.th_on
+    act, ctrl, ach, fx_tau_a, aux, cur = fx.act, fx.ctrl, fx.ach, fx.tau_a, fx.aux, fx.cur
     for k in range(k0, k1):
         t = t0 + k * control_dt
         if plant_kind == PLANT_MUJOCO:

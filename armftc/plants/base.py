@@ -129,11 +129,12 @@ class Plant(abc.ABC):
 
     # ------------------------------------------------------------ actuators and current
     def _init_effects(self, actuators, current, *, ctrl=None, act=None) -> None:
-        """The kernels' ``fx`` tuple (armftc.engine.effects) of this plant's thrusters (or
-        the ideal actuator) and current; ``ctrl`` and ``act``: where the set-points and
+        """The kernels' Effects bundle ``fx`` (armftc.engine.layout) of this plant's thrusters
+        (or the ideal actuator) and current; ``ctrl`` and ``act``: where the set-points and
         thrusts live (MjData's for the MuJoCo plant, own arrays otherwise)."""
         from armftc.vehicles.actuators import Thrusters
         from armftc.engine import effects as E
+        from armftc.engine.layout import Effects, ThrusterArrays
         from armftc.model.environment import Current
 
         if actuators is not None and not isinstance(actuators, Thrusters):
@@ -144,40 +145,40 @@ class Plant(abc.ABC):
                              f"{type(current).__name__}")
         self.thrusters, self.current = actuators, current
         if actuators is not None:
-            tp, B6, Ba, lo, hi, normals, offsets, work = actuators.kernel_args()
+            th = actuators.kernel_args()
             n = actuators.n
         else:
             n = 1
-            tp, B6, Ba = np.zeros(E.TP_SIZE), np.zeros((6, 1)), np.zeros((4, 1))
-            lo, hi, normals, offsets, work = (np.zeros(1), np.zeros(1), np.zeros((1, 4)),
-                                              np.zeros(1), np.zeros(1))
+            th = ThrusterArrays(np.zeros(E.TP_SIZE), np.zeros((6, 1)), np.zeros((4, 1)),
+                                np.zeros(1), np.zeros(1), np.zeros((1, 4)), np.zeros(1),
+                                np.zeros(1))
         ctrl = np.zeros(n) if ctrl is None else ctrl
         act = np.zeros(n) if act is None else act
         cur, rng = (Current() if current is None else current).packed()
-        self._fx = (cur, rng, actuators is not None, tp, B6, Ba, lo, hi, normals, offsets,
-                    work, ctrl, act, np.zeros(6), np.zeros(4), np.zeros(E.AUX_SIZE))
-        self._fx[15][E.AUX_SCALE] = 1.0     # no command scaled down before the first step
+        self._fx = Effects(cur, rng, actuators is not None, th, ctrl, act, np.zeros(6),
+                           np.zeros(4), np.zeros(E.AUX_SIZE))
+        self._fx.aux[E.AUX_SCALE] = 1.0     # no command scaled down before the first step
 
     def _reset_effects(self) -> None:
         from armftc.model.environment import Current
         cur, rng = (Current() if self.current is None else self.current).packed()
         fx = self._fx
-        fx[0][:] = cur
-        fx[1][:] = rng
-        for a in fx[11:16]:
+        fx.cur[:] = cur
+        fx.rng[:] = rng
+        for a in (fx.ctrl, fx.act, fx.ach, fx.tau_a, fx.aux):
             a[...] = 0.0
         from armftc.engine import effects as E
-        fx[15][E.AUX_SCALE] = 1.0
+        fx.aux[E.AUX_SCALE] = 1.0
 
     @property
     def thrust(self) -> np.ndarray | None:
         """(n,) the thrusters' forces now (N), or None with the ideal actuator."""
-        return None if self.thrusters is None else self._fx[12].copy()
+        return None if self.thrusters is None else self._fx.act.copy()
 
     @property
     def thrust_setpoint(self) -> np.ndarray | None:
         """(n,) the allocation's set-points of the last step (N), or None."""
-        return None if self.thrusters is None else self._fx[11].copy()
+        return None if self.thrusters is None else self._fx.ctrl.copy()
 
     @property
     def wrench_achieved(self) -> np.ndarray:
@@ -187,17 +188,17 @@ class Plant(abc.ABC):
             w = np.zeros(6)
             w[[0, 1, 2, 5]] = self.tau_applied
             return w
-        return self._fx[13].copy()
+        return self._fx.ach.copy()
 
     @property
     def allocation_scale(self) -> float:
         """The last step's allocation scale: 1 when the command was achievable."""
-        return float(self._fx[15][0]) if self.thrusters is not None else 1.0
+        return float(self._fx.aux[0]) if self.thrusters is not None else 1.0
 
     @property
     def current_velocity(self) -> np.ndarray:
         """(3,) the water's world velocity now (m/s)."""
-        return self._fx[0][0:3].copy()
+        return self._fx.cur[0:3].copy()
 
     def disturbance_force(self, t: float, eta: np.ndarray, nu4: np.ndarray) -> np.ndarray:
         if self.disturbance is None:

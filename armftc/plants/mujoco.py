@@ -222,7 +222,7 @@ class MujocoPlant(Plant):
                                       np.ascontiguousarray(self.tau_commanded, dtype=float),
                                       self._tau_max, np.ascontiguousarray(tau_u, dtype=float),
                                       self.dt, self._fx)
-        self.tau_applied = self._fx[14].copy()
+        self.tau_applied = self._fx.tau_a.copy()
         if status:
             self.raise_status(status, self.t + self.dt)
 

@@ -63,7 +63,7 @@ class SimplifiedPlant(Plant):
                 self.t, self.dt, self._state[0:4], self._state[4:8],
                 np.ascontiguousarray(self.tau_commanded, dtype=float), self._tau_max,
                 self._mp, kind[0], kind[1], tau_u, self._ws, self._fx)
-            self.tau_applied = self._fx[14].copy()
+            self.tau_applied = self._fx.tau_a.copy()
         else:
             if self.thrusters is not None or self.current is not None:
                 raise ValueError("a Python disturbance runs on the ideal actuator without a "

@@ -151,18 +151,17 @@ class Thrusters:
         cap = _alloc.capacity(self.allocation)
         return np.asarray(cap)[[0, 1, 2, 5]] if self.hold is not None else np.asarray(cap)
 
-    def kernel_args(self) -> tuple:
-        """(tp, B6, Ba, lo, hi, normals, offsets, work) for the kernels."""
+    def kernel_args(self):
+        """The kernels' ThrusterArrays bundle (armftc.engine.layout) of these thrusters."""
+        from armftc.engine.layout import ThrusterArrays
         a = self.allocation
-        return (self.packed, np.ascontiguousarray(self.B), a.B, a.lo, a.hi, a.normals,
-                a.offsets, np.zeros(a.work_size))
+        return ThrusterArrays(self.packed, np.ascontiguousarray(self.B), a.B, a.lo, a.hi,
+                              a.normals, a.offsets, np.zeros(a.work_size))
 
     def allocate(self, tau, rpy=(0.0, 0.0, 0.0), pq=(0.0, 0.0)) -> tuple[np.ndarray, float]:
         """(set-points (n,), saturation scale s) for the body command ``tau`` (4,)."""
-        tp, B6, Ba, lo, hi, normals, offsets, work = self.kernel_args()
         ctrl, wd = np.zeros(self.n), np.zeros(6)
-        s = E.thrusters_command(tp, Ba, lo, hi, normals, offsets, work,
-                                np.ascontiguousarray(tau, dtype=float),
+        s = E.thrusters_command(self.kernel_args(), np.ascontiguousarray(tau, dtype=float),
                                 np.ascontiguousarray(rpy, dtype=float), float(pq[0]),
                                 float(pq[1]), wd, ctrl)
         return ctrl, float(s)
