@@ -363,3 +363,14 @@ def test_the_shipped_specs_and_the_default_campaign_are_valid():
         assert spec.n_runs >= 1 and spec.name == p.stem
     default = CampaignSpec.from_dict(DEFAULT_SPEC)
     assert default.n_runs == 60 and set(default.grid["controller"]) == {"known", "armftc", "rise"}
+
+
+def test_plot_axes_name_factors_in_words_and_units():
+    """A stability map's axes read as a reader would write them, not as column names."""
+    from armftc.campaign.spec import factor_label
+    assert factor_label("factor_params.added_mass[1]") == "Y_vdot [kg]"
+    assert factor_label("params.added_mass[5]") == "N_rdot [kg m^2]"
+    assert factor_label("factor_bg") == "BG [m]"
+    assert factor_label("params.mass") == "m [kg]"
+    assert factor_label("params.linear_damping[3]") == "K_p [N m s/rad]"
+    assert factor_label("helix.radius") == "helix radius [m]"

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from armftc.campaign.spec import factor_label
 from armftc.sim.outcome import OUTCOMES
 
 __all__ = ["plot_tail_errors", "plot_outcome_vs_level", "plot_stability_map", "swept_factors",
@@ -157,9 +158,9 @@ def plot_stability_map(table, path: str | Path, x: str, y: str) -> Path:
         im = ax.imshow(share, origin="lower", cmap="RdYlGn", vmin=0, vmax=1, aspect="auto")
         ax.set_xticks(range(len(xv)), [_label(v) for v in xv], fontsize=7)
         ax.set_yticks(range(len(yv)), [_label(v) for v in yv], fontsize=7)
-        ax.set_xlabel(x[len("factor_"):])
+        ax.set_xlabel(factor_label(x))
         ax.set_title(f"{key[0]} / {key[1]}", fontsize=9)
-    axes[0][0].set_ylabel(y[len("factor_"):])
+    axes[0][0].set_ylabel(factor_label(y))
     fig.colorbar(im, ax=axes[0].tolist(), label="tracked share", shrink=0.9)
     path = Path(path)
     fig.savefig(path, dpi=110, bbox_inches="tight")

@@ -334,3 +334,25 @@ def load_spec(path: str | Path) -> CampaignSpec:
     except UnicodeDecodeError:
         raise ValueError(f"campaign spec {str(p)!r}: not a text file") from None
     return CampaignSpec.from_dict(data)
+
+
+#: grid factors that are not parameters, as axis labels
+_FACTOR_LABELS = {"bg": "BG [m]", "uncertainty_level": "uncertainty level",
+                  "disturbance": "disturbance", "plant": "plant", "controller": "controller",
+                  "vehicle": "vehicle", "helix.radius": "helix radius [m]",
+                  "helix.omega": "helix angular rate [rad/s]",
+                  "helix.climb_rate": "climb rate [m/s]", "helix.yaw_rate": "yaw rate [rad/s]"}
+
+
+def factor_label(name: str) -> str:
+    """A grid factor (or its results column ``factor_<name>``) in words and units, for axes:
+    ``params.added_mass[1]`` -> ``Y_vdot [kg]``, ``bg`` -> ``BG [m]``; other names as they
+    are."""
+    import re
+    from armftc.model.params import FIELD_LABELS, field_label
+    name = name.removeprefix("factor_")
+    m = re.fullmatch(r"params\.(\w+)(?:\[(\d+)\])?", name)
+    if m and m.group(1) in FIELD_LABELS:
+        return field_label(m.group(1), None if m.group(2) is None else int(m.group(2)))
+    return _FACTOR_LABELS.get(name, name)
+

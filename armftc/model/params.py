@@ -202,3 +202,29 @@ class AUVParams:
     @property
     def tau_max_array(self) -> np.ndarray:
         return np.array(self.tau_max)
+
+
+#: Each AUVParams field in words or symbols, per component, and its unit per component.
+FIELD_LABELS = {
+    "mass": (("m",), ("kg",)),
+    "inertia": (("I_x", "I_y", "I_z"), ("kg m^2",) * 3),
+    "added_mass": (("X_udot", "Y_vdot", "Z_wdot", "K_pdot", "M_qdot", "N_rdot"),
+                   ("kg",) * 3 + ("kg m^2",) * 3),
+    "linear_damping": (("X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r"),
+                       ("N s/m",) * 3 + ("N m s/rad",) * 3),
+    "quadratic_damping": (("X_u|u|", "Y_v|v|", "Z_w|w|", "K_p|p|", "M_q|q|", "N_r|r|"),
+                          ("N s^2/m^2",) * 3 + ("N m s^2/rad^2",) * 3),
+    "cg": (("x_g", "y_g", "z_g"), ("m",) * 3),
+    "buoyancy": (("B",), ("N",)),
+    "tau_max": (("X_max", "Y_max", "Z_max", "N_max"), ("N", "N", "N", "N m")),
+    "gravity": (("g",), ("m/s^2",)),
+}
+
+
+def field_label(field: str, index: int | None = None) -> str:
+    """``added_mass``, 1 -> ``"Y_vdot [kg]"``: a parameter as an axis label, in symbols and
+    units (magnitudes: the added-mass and damping entries are stored as -X_udot, ...)."""
+    names, units = FIELD_LABELS[field]
+    i = 0 if index is None else index
+    return f"{names[i]} [{units[i]}]"
+
