@@ -1,4 +1,4 @@
-"""Uncertainty model of the robustness campaigns (issue 9): the plant's parameters, the
+"""Uncertainty model of the robustness campaigns: the plant's parameters, the
 disturbance amplitude and the initial pose drawn around the nominal, once per run.
 
 Each uncertain quantity has a distribution of its offset x on [-h, +h] (h the half-width):

@@ -16,7 +16,7 @@ finish (tested).
 
 A vehicle whose controller, reference or disturbance is not one of armftc's runs through
 the Python loop of ``simulate`` (the per-vehicle fallback: same answers, holding the GIL,
-about 30 times slower). A vehicle that diverges or raises stops alone: its error is in
+at the Python loop's speed; docs/engine.md). A vehicle that diverges or raises stops alone: its error is in
 ``errors[i]`` and its partial result in ``results[i]``; the others run on.
 
 Memory: each result keeps every ``decimation``-th control step (89 floats a row for ARM-FTC

@@ -7,7 +7,7 @@ Mesa (CPU, llvmpipe): EGL and OSMesa both work headless; with EGL broken
 (``__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent``) creating the EGL context raises
 ImportError, and importing ``mujoco.osmesa`` afterwards in the same process fails
 (PyOpenGL is already on its EGL platform). So the fallback is decided *before* mujoco is
-imported, by probing each backend in a short subprocess (about 0.5 s each):
+imported, by probing each backend in a short subprocess:
 
     from armftc.viz.gl import configure_gl
     configure_gl()          # first, before importing mujoco or armftc.plants.mujoco

@@ -20,9 +20,8 @@ mujoco; workers inherit it through ``MUJOCO_GL``.
 
 Quality: ``quality="full"`` renders what the MJCF asks for (shadows, reflections, 4x MSAA
 by default); "fast" turns shadows, reflections and multisampling off; "auto" (default) is
-"full" on a GPU and "fast" on a software rasterizer (Mesa llvmpipe), where at 640x480 with
-``models/auv.xml`` and one llvmpipe thread a frame takes about 80 ms with all three, 53 ms
-without reflections and 18 ms without reflections and multisampling (the reflection of this
+"full" on a GPU and "fast" on a software rasterizer (Mesa llvmpipe), where reflections and
+multisampling are most of a frame's cost (docs/engine.md gives it; the reflection of this
 scene's seabed does not show in the chase view: the frames are the same pixels without it).
 """
 

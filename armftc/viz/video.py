@@ -16,18 +16,8 @@ Colour: RGB is converted to limited-range BT.709 YCbCr 4:2:0 (``yuv420p``), and 
 says so in its VUI (colour primaries, transfer, matrix and range), so decoders (PyAV, the
 Rerun viewer) convert back with the same matrix.
 
-Measured with libx264 through PyAV 18.1.1 (one thread, gop 60, RGB -> YUV conversion
-included, about 1 ms of it) on 150 frames of 640x480 rendered by
-:class:`armftc.viz.rendering.FrameRenderer` (llvmpipe, 53 ms per frame to render; the vehicle
-over the checkered floor, camera moving), crf 23:
-
-  preset     ms/frame  bytes/frame  PSNR
-  ultrafast    2.9        5900      38.8 dB
-  veryfast     4.0-4.7    2200      39.3 dB   (the default)
-  faster       6.1-7.4    2000      39.2 dB
-  medium      10.8-11.3   2000      39.3 dB
-
-(JPEG at quality 80, as logged frame by frame before: 27 kB per frame, 40.6 dB.)
+The default x264 preset is ``veryfast`` at crf 23: docs/engine.md compares the presets'
+cost, size and PSNR on the chase camera's frames.
 
 Typical use (the main process concatenates the workers' segments in frame order)::
 
