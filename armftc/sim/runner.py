@@ -246,6 +246,59 @@ ENGINES = ("auto", "python")
 CHUNK_STEPS = 1000
 
 
+def _check_arguments(duration, controller, recording, engine, decimation, window,
+                     capsize_deg, sensor_noise) -> int:
+    """simulate's checks of its arguments, before anything runs; returns the decimation."""
+    if not isinstance(duration, (int, float)) or not math.isfinite(duration) or duration <= 0:
+        raise ValueError(f"duration: expected a finite number of seconds > 0, got {duration!r}")
+    if not callable(controller) or not hasattr(controller, "reset"):
+        raise ValueError("controller: expected an object with reset() and "
+                         "__call__(t, state, reference) -> tau")
+    if recording is not None:
+        import rerun as rr
+        if not isinstance(recording, rr.RecordingStream):
+            raise ValueError(f"recording: expected a rerun.RecordingStream or None, got "
+                             f"{type(recording).__name__}")
+    if engine not in ENGINES:
+        raise ValueError(f"engine: expected one of {', '.join(ENGINES)}, got {engine!r}")
+    decimation = _check_decimation(decimation)
+    if window is not None and (isinstance(window, bool) or not isinstance(
+            window, (int, np.integer)) or window < 1):
+        raise ValueError(f"window: expected an integer number of rows >= 1 or None, got "
+                         f"{window!r}")
+    if not isinstance(capsize_deg, (int, float)) or not 0 < capsize_deg <= 180:
+        raise ValueError(f"capsize_deg: expected degrees in (0, 180], got {capsize_deg!r}")
+    from armftc.model.environment import SensorNoise
+    if sensor_noise is not None and not isinstance(sensor_noise, SensorNoise):
+        raise ValueError(f"sensor_noise: expected None or armftc.model.environment.SensorNoise, got "
+                         f"{type(sensor_noise).__name__}")
+    return decimation
+
+
+def _new_result(plant, controller, fused, n_rows, decimation, window, control_dt, duration,
+                sensor_noise):
+    """(result, rows, n_kept): the result arrays a run fills (the compiled loop's rows, or
+    the Python loop's fields), bounded by ``window``."""
+    from armftc.sim.adapter import extra_widths
+    rows = None
+    n_kept = (n_rows + decimation - 1) // decimation
+    span_rows = max(1, CHUNK_STEPS // decimation)
+    if window is not None:   # the window, and as much again, so that rows move seldom
+        n_kept = min(n_kept, 2 * int(window) + span_rows)
+    if fused is not None:
+        rows = np.full((n_kept, fused.width), np.nan)
+        result = SimulationResult.from_rows(plant, controller, rows, fused.columns,
+                                            control_dt=control_dt, duration=duration,
+                                            decimation=decimation)
+    else:
+        result = SimulationResult.allocate(plant, controller, n_kept, control_dt=control_dt,
+                                           duration=duration,
+                                           telemetry=controller_telemetry(controller),
+                                           extras=extra_widths(plant, sensor_noise is not None))
+        result.decimation = decimation
+    return result, rows, n_kept
+
+
 def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
              disturbance: Disturbance | None = None, control_dt: float | None = None,
              eta0=None, nu0=None, reset: bool = True,
@@ -290,29 +343,8 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
       ValueError: bad arguments.
       SimulationDivergedError: non-finite state or command (after observers were closed).
     """
-    if not isinstance(duration, (int, float)) or not math.isfinite(duration) or duration <= 0:
-        raise ValueError(f"duration: expected a finite number of seconds > 0, got {duration!r}")
-    if not callable(controller) or not hasattr(controller, "reset"):
-        raise ValueError("controller: expected an object with reset() and "
-                         "__call__(t, state, reference) -> tau")
-    if recording is not None:
-        import rerun as rr
-        if not isinstance(recording, rr.RecordingStream):
-            raise ValueError(f"recording: expected a rerun.RecordingStream or None, got "
-                             f"{type(recording).__name__}")
-    if engine not in ENGINES:
-        raise ValueError(f"engine: expected one of {', '.join(ENGINES)}, got {engine!r}")
-    decimation = _check_decimation(decimation)
-    if window is not None and (isinstance(window, bool) or not isinstance(
-            window, (int, np.integer)) or window < 1):
-        raise ValueError(f"window: expected an integer number of rows >= 1 or None, got "
-                         f"{window!r}")
-    if not isinstance(capsize_deg, (int, float)) or not 0 < capsize_deg <= 180:
-        raise ValueError(f"capsize_deg: expected degrees in (0, 180], got {capsize_deg!r}")
-    from armftc.model.environment import SensorNoise
-    if sensor_noise is not None and not isinstance(sensor_noise, SensorNoise):
-        raise ValueError(f"sensor_noise: expected None or armftc.model.environment.SensorNoise, got "
-                         f"{type(sensor_noise).__name__}")
+    decimation = _check_arguments(duration, controller, recording, engine, decimation, window,
+                                  capsize_deg, sensor_noise)
     control_dt = plant.dt if control_dt is None else control_dt
     substeps = control_steps(control_dt, plant.dt)
     n_rows = int(round(duration / control_dt))
@@ -326,24 +358,11 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
     controller.reset()
 
     from armftc.engine.loop import new_acc
-    from armftc.sim.adapter import Fused, extra_widths
+    from armftc.sim.adapter import Fused
     fused = (Fused.build(plant, controller, reference, sensor_noise) if engine == "auto"
              else None)
-    n_kept = (n_rows + decimation - 1) // decimation
-    span_rows = max(1, CHUNK_STEPS // decimation)
-    if window is not None:   # the window, and as much again, so that rows move seldom
-        n_kept = min(n_kept, 2 * int(window) + span_rows)
-    if fused is not None:
-        rows = np.full((n_kept, fused.width), np.nan)
-        result = SimulationResult.from_rows(plant, controller, rows, fused.columns,
-                                            control_dt=control_dt, duration=duration,
-                                            decimation=decimation)
-    else:
-        result = SimulationResult.allocate(plant, controller, n_kept, control_dt=control_dt,
-                                           duration=duration,
-                                           telemetry=controller_telemetry(controller),
-                                           extras=extra_widths(plant, sensor_noise is not None))
-        result.decimation = decimation
+    result, rows, n_kept = _new_result(plant, controller, fused, n_rows, decimation, window,
+                                       control_dt, duration, sensor_noise)
     acc = new_acc()
     capsize_rad = math.radians(capsize_deg)
     t0_plant = plant.t
@@ -375,27 +394,12 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
                         t0_plant, control_dt, substeps, reach_threshold, capsize_rad,
                         notify, steps_done, keep, sensor_noise)
     except BaseException as exc:  # noqa: BLE001 - re-raised below, after flushing
-        error = exc
         result.error = f"{type(exc).__name__}: {exc}"
-        if not isinstance(exc, SimulationDivergedError):  # that one names the time already
-            exc.add_note(f"(raised at simulated t = {plant.t:.4f} s, control step "
-                         f"{steps_done[0]}; {result.n} rows were recorded)")
-        if not isinstance(exc, SimulationDivergedError) and isinstance(exc, FloatingPointError):
-            error = SimulationDivergedError(plant.t, plant.state_vector(), str(exc))
+        error = _located(exc, plant, steps_done[0], result.n)
     finally:
-        from armftc.sim.metrics import online_metrics  # local: metrics imports the result type
-        from armftc.engine import loop as L
         sim_wall = clock() - wall0 - sum(obs_time)  # the loop itself, without the observers
-        row = int(acc[L.ACC_CAPSIZE_ROW])
-        result.online = {"capsize_deg": float(capsize_deg),
-                         "capsize_row": None if row < 0 else row,
-                         "capsize_t": None if row < 0 else t0_plant + row * control_dt,
-                         "capsize_rp": [float(v) for v in
-                                        acc[L.ACC_CAPSIZE_RP:L.ACC_CAPSIZE_RP + 2]],
-                         "steps": steps_done[0], "t0": t0_plant,
-                         "planned_rows": (n_rows + decimation - 1) // decimation}
-        result.metrics = online_metrics(result, acc, steps_done[0], n_rows, t0=t0_plant,
-                                        wall_time=sim_wall, reach_threshold=reach_threshold)
+        _summarize(result, acc, steps_done[0], n_rows, decimation, t0_plant, control_dt,
+                   capsize_deg, reach_threshold, sim_wall)
         for i, obs in enumerate(observers):  # metrics first, so that observers record them
             c0 = clock()
             try:
@@ -414,6 +418,37 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
     if error is not None:
         raise error
     return result
+
+
+def _located(exc: BaseException, plant, steps: int, n_rows: int) -> BaseException:
+    """The error a run raises: ``exc`` with a note of the simulated time, the control step
+    and the rows recorded (a divergence names its time already), a floating-point error
+    as a divergence."""
+    if isinstance(exc, SimulationDivergedError):
+        return exc
+    exc.add_note(f"(raised at simulated t = {plant.t:.4f} s, control step {steps}; "
+                 f"{n_rows} rows were recorded)")
+    if isinstance(exc, FloatingPointError):
+        return SimulationDivergedError(plant.t, plant.state_vector(), str(exc))
+    return exc
+
+
+def _summarize(result, acc, steps, n_rows, decimation, t0, control_dt, capsize_deg,
+               reach_threshold, sim_wall) -> None:
+    """The run's online statistics and metrics, from the accumulators ``acc`` of the
+    ``steps`` control steps it took (of ``n_rows`` planned)."""
+    from armftc.sim.metrics import online_metrics  # local: metrics imports the result type
+    from armftc.engine import loop as L
+    row = int(acc[L.ACC_CAPSIZE_ROW])
+    result.online = {"capsize_deg": float(capsize_deg),
+                     "capsize_row": None if row < 0 else row,
+                     "capsize_t": None if row < 0 else t0 + row * control_dt,
+                     "capsize_rp": [float(v) for v in
+                                    acc[L.ACC_CAPSIZE_RP:L.ACC_CAPSIZE_RP + 2]],
+                     "steps": steps, "t0": t0,
+                     "planned_rows": (n_rows + decimation - 1) // decimation}
+    result.metrics = online_metrics(result, acc, steps, n_rows, t0=t0, wall_time=sim_wall,
+                                    reach_threshold=reach_threshold)
 
 
 class _Window:
