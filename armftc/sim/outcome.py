@@ -26,8 +26,8 @@ run) classifies too. Plants without roll and pitch record zeros there and never 
 Default thresholds (docs/results.md, 60 s helix): every run that tracks has a tail error of
 at most 0.094 m (adaptive ARM-FTC on the 4-DOF plants; known and RISE 0.00009 to 0.012 m,
 known on the 6-DOF plant 0.0027 m), every run that fails has at least 4.75 m (RISE on the
-6-DOF plant; ARM-FTC 14 to 22 m by MuJoCo release). 0.5 m lies between them with a margin of 5x above the worst
-tracking run and 9x below the best failing one; it is also half the paper's initial offset
+6-DOF plant; ARM-FTC 14 to 22 m by MuJoCo release). 0.5 m lies between them with a margin
+of 5x above the worst tracking run and 9x below the best failing one; it is also half the paper's initial offset
 (1 m in y) and a quarter of the helix radius (2 m). The yaw limit 0.5 rad (29 deg) plays the
 same role for psi: whole-run RMS psi is at most 0.099 rad when tracking, at least 1.6 rad when
 not. 60 degrees of roll or pitch: the known-parameter variant survives the 6-DOF helix with up
