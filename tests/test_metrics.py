@@ -304,3 +304,22 @@ def test_format_table_of_computed_metrics():
     assert row["tail"] == pytest.approx(tail, abs=5e-6)
     assert row["reach"] == "4.010" and row["rtf"] == "4.0"
     assert row["sat"] == ",".join(f"{100 * c / N:.0f}" for c in CLIPPED)
+
+
+def test_markdown_table_prints_what_the_metrics_say():
+    """One row per run: RMS x, y, z and psi, the tail's x, y, z norm (3-4-0 -> 5), the
+    reaching time or "never", the saturated share in %, the largest roll and pitch in
+    degrees, the outcome."""
+    import math
+
+    from armftc.sim.metrics import format_markdown
+    row = {"plant": "mujoco", "controller": "rise", "rms_error": [0.0123, 2.5, 0.001, 1.25],
+           "rms_error_tail": [3.0, 4.0, 0.0, 9.0], "reaching_time_s": None,
+           "saturation_fraction": [0.0, 0.25, 0.5, 1.0],
+           "max_abs_roll_pitch_rad": [math.pi, math.radians(30.0)], "outcome": "capsized"}
+    lines = format_markdown([row, dict(row, reaching_time_s=5.4921)]).splitlines()
+    assert len(lines) == 4 and lines[0].count("|") == lines[2].count("|") == 10
+    cells = [c.strip() for c in lines[2].strip("|").split("|")]
+    assert cells == ["mujoco", "rise", "0.0123, 2.5, 0.001", "1.25", "5", "never",
+                     "0, 25, 50, 100", "180.0, 30.0", "capsized"]
+    assert [c.strip() for c in lines[3].strip("|").split("|")][5] == "5.49"

@@ -52,6 +52,8 @@ def main(argv: list[str] | None = None) -> int:
                              "armftc.sim.factory.DEFAULT_HOLD)")
     parser.add_argument("--jobs", type=positive_int, default=min(4, os.cpu_count() or 1))
     parser.add_argument("--json", type=Path, default=None, help="write all metrics here")
+    parser.add_argument("--markdown", action="store_true",
+                        help="print the tables in Markdown, as docs/results.md holds them")
     args = parser.parse_args(argv)
 
     from armftc.campaign.execute import run_campaign
@@ -59,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
     from armftc.controllers import make_controller
     from armftc.apps.warmup import compile_notice
     from armftc.model.environment import parse_current
-    from armftc.sim.metrics import format_table
+    from armftc.sim.metrics import format_markdown, format_table
     from armftc.outputs import check_output_file, write_text
 
     if args.json is not None:
@@ -98,8 +100,12 @@ def main(argv: list[str] | None = None) -> int:
         groups.setdefault((m["vehicle"], m["actuators"], str(m["current"])), []).append(m)
     for (vehicle, actuators, current), group in groups.items():
         hold = ", roll/pitch hold" if args.roll_pitch_hold else ""
-        print(f"\n{vehicle}: helix, {args.duration:g} s, disturbance {disturbances[vehicle]}, "
-              f"{actuators} actuators{hold}, current {current} m/s, dt {args.dt:g} s")
+        title = (f"{vehicle}: helix, {args.duration:g} s, disturbance {disturbances[vehicle]}, "
+                 f"{actuators} actuators{hold}, current {current} m/s, dt {args.dt:g} s")
+        if args.markdown:
+            print(f"\n{title}\n\n{format_markdown(group)}")
+            continue
+        print(f"\n{title}")
         print(format_table(group))
         print("largest |roll|, |pitch| [deg] and outcome:")
         for m in group:

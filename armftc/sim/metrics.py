@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["compute_metrics", "online_metrics", "reaching_time", "format_table", "AXES"]
+__all__ = ["compute_metrics", "online_metrics", "reaching_time", "format_table",
+           "format_markdown", "AXES"]
 
 AXES = ("x", "y", "z", "psi")
 
@@ -136,3 +137,27 @@ def format_table(rows: list[dict]) -> str:
             f"{_fmt(m['reaching_time_s'], '.3f'):>9} {sat:>16} "
             f"{_fmt(m['realtime_factor'], '.1f'):>6}")
     return "\n".join(lines)
+
+
+def format_markdown(rows: list[dict]) -> str:
+    """The table of :func:`format_table` in Markdown, as the docs print it: RMS errors over
+    the whole run, the tail (x, y, z norm of the RMS over the second half), the reaching
+    time ("never" when ||s|| never stays below the threshold), the saturated share per axis,
+    the largest roll and pitch, and the outcome where the rows carry one."""
+    import math
+    lines = ["| plant | controller | RMS e x, y, z [m] | RMS psi [rad] | tail [m] | reach [s] "
+             "| sat % | max roll, pitch [deg] | outcome |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for m in rows:
+        rms = m["rms_error"]
+        tail = float(np.linalg.norm(m["rms_error_tail"][:3]))
+        reach = m["reaching_time_s"]
+        sat = ", ".join(f"{100 * v:.0f}" for v in m["saturation_fraction"])
+        rp = m.get("max_abs_roll_pitch_rad", [0.0, 0.0])
+        lines.append(
+            f"| {m['plant']} | {m['controller']} | {', '.join(f'{v:.3g}' for v in rms[:3])} "
+            f"| {rms[3]:.3g} | {tail:.3g} | {'never' if reach is None else f'{reach:.2f}'} "
+            f"| {sat} | {math.degrees(rp[0]):.1f}, {math.degrees(rp[1]):.1f} "
+            f"| {m.get('outcome', '-')} |")
+    return "\n".join(lines)
+
