@@ -96,7 +96,7 @@ import math
 
 import numpy as np
 
-from armftc.engine.kernels import _jit
+from armftc.engine._base import _jit
 
 __all__ = ["Allocation", "build_allocation", "allocate", "capacity", "achieved", "work_size",
            "SHRINK", "BOX_TOL", "RES_TOL"]

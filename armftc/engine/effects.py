@@ -19,7 +19,7 @@ import numpy as np
 
 from armftc.engine.allocation import allocate
 from armftc.engine import kernels as K
-from armftc.engine.kernels import _jit
+from armftc.engine._base import _jit
 
 _M32 = 0xFFFFFFFF
 

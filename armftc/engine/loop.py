@@ -31,7 +31,7 @@ import numpy as np
 
 from armftc.engine import effects as E
 from armftc.engine import kernels as K
-from armftc.engine.kernels import _jit
+from armftc.engine._base import _jit
 
 import numba as nb
 
