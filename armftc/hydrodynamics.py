@@ -38,12 +38,14 @@ __all__ = ["Hydrodynamics", "AddedMassCoupling", "kinetic_energy", "hydro_params
 
 
 def hydro_params(params: AUVParams) -> np.ndarray:
-    """The packed hydrodynamic parameters of the kernels (19,): added mass (6), linear (6)
-    and quadratic (6) drag, buoyancy (:mod:`armftc.engine.kernels`)."""
+    """The packed hydrodynamic parameters of the kernels (20,): added mass (6), linear (6)
+    and quadratic (6) drag, buoyancy B (N), displaced mass B / g (kg)
+    (:mod:`armftc.engine.kernels`)."""
     return np.concatenate([np.asarray(params.added_mass, dtype=float),
                            np.asarray(params.linear_damping, dtype=float),
                            np.asarray(params.quadratic_damping, dtype=float),
-                           [float(params.buoyancy_force)]])
+                           [float(params.buoyancy_force),
+                            float(params.buoyancy_force) / float(params.gravity)]])
 
 
 def _vec6(name: str, value) -> np.ndarray:

@@ -516,3 +516,78 @@ def test_gauss_markov_current_has_its_analytic_statistics():
     assert np.all(np.abs(x.mean(axis=0)) < 0.003), x.mean(axis=0)
     cross = np.corrcoef(x.T)
     assert np.abs(cross[np.triu_indices(3, 1)]).max() < 0.02
+
+
+# ----------------------------------------------------------------------------- varying water
+def _carried(name, vehicle, params=None, dt=1e-3, duration=4.0):
+    """A vehicle at rest relative to a varying current (Gauss-Markov, T = 1 s, sigma = 0.15
+    m/s about (0.2, -0.1, 0.05) m/s), zero command, heading 0.4 rad: the largest velocity
+    relative to the water, the yaw change, and the position's largest departure from the
+    water's path as the plant's integrator steps it (RK4 on the 4-DOF model: the current is
+    linear over each step, so the trapezoid; MuJoCo's semi-implicit Euler: the velocity at
+    the end of each step)."""
+    opts = PlantOptions(vehicle=vehicle, current=(0.2, -0.1, 0.05), current_tau=1.0,
+                        current_sigma=0.15, seed=7)
+    plant, _ = make_vehicle_plant(name, params, dt=dt, options=opts)
+    psi0 = 0.4
+    v0 = plant.current_velocity
+    nu0 = np.zeros(6 if name == "mujoco" else 4)
+    nu0[:3] = _yaw_matrix(psi0).T @ v0
+    plant.reset(eta=(1.0, -0.5, 0.2, psi0), nu=nu0)
+    x0, v_prev, path = plant.position.copy(), plant.current_velocity, np.zeros(3)
+    rel, off, moved = 0.0, 0.0, 0.0
+    for k in range(int(round(duration / dt))):
+        plant.step(np.zeros(4))
+        v = plant.current_velocity
+        path += (0.5 * (v_prev + v) if name == "simplified" else v) * dt
+        v_prev = v
+        nu_r = plant.nu.copy()
+        nu_r[:3] -= _rotation(plant).T @ v
+        rel = max(rel, float(np.abs(nu_r).max()))
+        off = max(off, float(np.abs(plant.position - x0 - path).max()))
+        moved = max(moved, float(np.abs(path).max()))
+    return {"nu_r": rel, "path": off, "yaw": abs(plant.eta[3] - psi0), "moved": moved,
+            "swing": float(np.ptp(plant.current_velocity - v0))}
+
+
+#: (plant, vehicle, CG at the CB) of the carried-body test: neutrally buoyant vehicles
+#: (the 4-DOF model is neutral by construction; the BlueROV2 is 0.99 N heavy in water on
+#: the MuJoCo plants), on the 6-DOF plant with the CG moved to the CB, since a CG below the
+#: CB swings like a pendulum when the water accelerates (as it should)
+CARRIED_CASES = [("simplified", "paper", False), ("simplified", BLUE, False),
+                 ("mujoco-4dof", "paper", False), ("mujoco", "paper", True)]
+
+
+@pytest.mark.parametrize("case", CARRIED_CASES, ids=lambda c: f"{c[0]}-{c[1]}")
+def test_accelerating_water_carries_a_body_at_rest_in_it(case):
+    """A neutrally buoyant body at rest relative to uniform water moves with the water
+    however the water accelerates: the pressure gradient that accelerates the water pushes
+    the displaced volume (Froude-Krylov, (B / g) R^T V_c_dot; B / g = m when neutral), the
+    added mass sees no relative acceleration, drag and Coriolis terms vanish at zero
+    relative velocity. So the relative velocity stays 0 and the position follows the
+    water's path, to round-off, on every plant: the 4-DOF model's relative-velocity form
+    (M q_r_dot + C(q_r) q_r + D(q_r) q_r = tau, q_dot = q_r_dot + q_c_dot) and the MuJoCo
+    plants (the rigid body MuJoCo's, in absolute terms, plus M_A nu_c_dot and the
+    Froude-Krylov force).
+
+    Measured over 4 s at dt = 1 ms, the water swinging by 0.42 m/s and carrying the vehicle
+    0.89 m: relative velocity at most 4.4e-16 m/s on the 4-DOF model and 1.1e-15 m/s on
+    the MuJoCo plants, position off the water's path by at most 3.6e-15 and 8.2e-15 m, no
+    yaw. Bars: 1e-12.
+
+    Planted bugs: in ``kernels.model4_relative`` the sign of R^T V_c_dot's x component
+    flipped (``r vy - (c vcd[0] + s vcd[1])``), its y row reading vcd[1] for vcd[0], and the
+    heave row's rate subtracted (``out[2] -= vcd[2]``): each survived the whole suite
+    before this test (kernel mutants, sites 164 and 179 and one more of that function).
+    Without the Froude-Krylov force, as the MuJoCo plants were before this test: the body
+    lags the water by up to 0.061 m/s (mujoco-4dof, paper) and 2.3 cm of path.
+    """
+    name, vehicle, centred = case
+    params = None
+    if centred:
+        params = dataclasses.replace(AUVParams.preset(vehicle), cg=(0.0, 0.0, 0.0))
+    got = _carried(name, vehicle, params)
+    assert got["moved"] > 0.3 and got["swing"] > 0.05, got   # the water really moves
+    assert got["nu_r"] < 1e-12, got
+    assert got["path"] < 1e-12, got
+    assert got["yaw"] < 1e-12, got

@@ -13,8 +13,8 @@ in the same order (docs/model.md), so that a change of one is a change of all.
 
 Packed arrays (offsets in :mod:`armftc.engine.layout`):
 
-* hydrodynamic parameters ``hp`` (19,): added mass (6), linear (6) and quadratic (6) drag,
-  buoyancy;
+* hydrodynamic parameters ``hp`` (20,): added mass (6), linear (6) and quadratic (6) drag,
+  buoyancy B and the displaced mass B / g;
 * MuJoCo plant workspace ``ws``: Jacobians, T, b, the coupled solve's buffers, the body
   velocity ``nu6``, the world velocity and the continuous yaw (:func:`mj_workspace_size`);
 * ARM-FTC gains ``g`` and state ``cs``; RISE gains and state (``ARMFTC_*``, ``RISE_*``).
@@ -385,7 +385,8 @@ def mj_plant_step(ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias,
     ``env`` (ENV_SIZE,): the water's velocity V_c (world, 3) and its rate (3): the drag and
     the added-mass Coriolis term see nu_r = nu - [R^T V_c; 0], and the added-mass reaction
     -M_A nu_r_dot gets M_A nu_c_dot = M_A [-omega x R^T V_c + R^T V_c_dot; 0] (Fossen's
-    relative-velocity form for an irrotational current); the wrench goes to
+    relative-velocity form for an irrotational current), and the water's acceleration
+    pushes the displaced volume, (B / g) R^T V_c_dot (Froude-Krylov); the wrench goes to
     ``xfrc_applied`` of the body (at its centre of mass, world frame) or, with
     env[ENV_XFRC] = 0, to ``qfrc_applied``; with env[ENV_ACTUATED], the actuators' forces
     (``mj_fwdActuation``) join the coupled solve."""
@@ -423,6 +424,7 @@ def mj_plant_step(ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias,
     vx, vy, vz = nudc[0], nudc[1], nudc[2]
     for i in range(3):
         nudc[i] = R[i] * env[3] + R[3 + i] * env[4] + R[6 + i] * env[5]
+        fw[i] = nudc[i]                           # R^T V_c_dot, the water's acceleration
     nudc[0] -= q * vz - r * vy                    # - (omega x v_c)
     nudc[1] -= r * vx - p * vz
     nudc[2] -= p * vy - q * vx
@@ -435,7 +437,10 @@ def mj_plant_step(ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias,
     up = R[6:9]
     nonacc_wrench(hp, nu_r, up, f, wrench)
     for i in range(3):
-        wrench[i] += hp[i] * nudc[i]
+        # the added mass's reaction to the water's motion, and the pressure gradient that
+        # accelerates the water acting on the displaced volume (Froude-Krylov, at the
+        # centre of buoyancy: no moment about the origin)
+        wrench[i] += hp[i] * nudc[i] + hp[19] * fw[i]
     mj_fullM(ma, da, mass.ctypes.data)
     qfrc_other = vecs[0]
     actuated = env[ENV_ACTUATED] != 0.0
