@@ -25,8 +25,9 @@ measures each test). So a mutant is killed *by the older suite* exactly when its
 is not in ``NEW_TESTS``, and ``--report`` gives both scores.
 
 Every result is appended to a journal (``--journal``, one JSON line per mutant, keyed by the
-file's content hash and the site), and a site already in the journal for the same file
-content is not run again: an interrupted or partial run (``--part I/N``) is resumed by the
+function's name and source hash and the site's place in it, so that editing one function
+leaves the results of the others valid), and a site already in the journal for the same
+function source is not run again: an interrupted or partial run (``--part I/N``) is resumed by the
 same command, and parts run on different days add up. ``--report`` prints the score of each
 function and every survivor, and exits 1 if a survivor is not explained in
 docs/mutation-equivalents.md (a line that starts with ``- `` and the survivor's name in
@@ -235,7 +236,8 @@ def _copy_repo(dest: Path) -> None:
 
 
 class Journal:
-    """Results, one JSON object a line: file, sha (of the unmutated file), site, function,
+    """Results, one JSON object a line: file, function, fn_sha (of the function's source),
+    local (the site's place among the function's), site (its number in the file then),
     what, killed, how, seconds."""
 
     def __init__(self, path: Path):
@@ -262,29 +264,78 @@ class Journal:
                 os.fsync(f.fileno())
 
 
-def _plan(files, per_function: int | None, seed: int, only: list[int] | None):
-    """[(rel, sha, tree, site, function)] to test: every site (per_function None), or a
-    stratified sample of each function's sites."""
+def _functions(text: str, tree: ast.Module) -> dict[str, tuple[str, list[int]]]:
+    """function -> (hash of its source, its sites' numbers in the file, in order)."""
+    nodes = {}
+
+    def visit(node, fn):
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                name = child.name if fn is None else f"{fn}.{child.name}"
+                nodes[name] = child
+                visit(child, name)
+            else:
+                visit(child, fn)
+
+    visit(tree, None)
+    by_fn = defaultdict(list)
+    for k, (_, _, fn) in enumerate(_sites(tree)):
+        by_fn[fn].append(k)
+    return {fn: (hashlib.sha256(ast.get_source_segment(text, nodes[fn]).encode())
+                 .hexdigest()[:16], ks) for fn, ks in by_fn.items()}
+
+
+def _key(e: dict) -> tuple:
+    """A result's identity: the function (by name and source) and the site's place in it,
+    so that editing one function leaves the results of the others valid."""
+    return e["file"], e["function"], e.get("fn_sha"), e.get("local")
+
+
+def _plan(files, per_function: int | None, seed: int, only: list[int] | None,
+          journal: list[dict]):
+    """[(rel, text, tree, site, function, fn_sha, local)] to test: every site (per_function
+    None), or of each function at least ``per_function`` sites (all where it has fewer): the
+    ones the journal holds for its present source, and more drawn with a generator seeded
+    by the file and the function."""
+    have = defaultdict(set)
+    for e in journal:
+        have[(e["file"], e["function"], e.get("fn_sha"))].add(e.get("local"))
     plan = []
     for rel in files:
         text = (ROOT / rel).read_text()
-        sha = hashlib.sha256(text.encode()).hexdigest()[:16]
         tree = ast.parse(text)
-        sites = _sites(tree)
-        if only is not None:
-            chosen = only
-        elif per_function is None:
-            chosen = list(range(len(sites)))
-        else:
-            by_fn = defaultdict(list)
-            for k, (_, _, fn) in enumerate(sites):
-                by_fn[fn].append(k)
-            rng = random.Random(f"{seed}:{rel}")
-            chosen = sorted(k for fn in sorted(by_fn) for k in
-                            (by_fn[fn] if len(by_fn[fn]) <= per_function
-                             else rng.sample(by_fn[fn], per_function)))
-        plan += [(rel, sha, tree, k, sites[k][2]) for k in chosen]
+        for fn, (fn_sha, ks) in sorted(_functions(text, tree).items()):
+            if only is not None:
+                locals_ = [i for i, k in enumerate(ks) if k in only]
+            elif per_function is None or len(ks) <= per_function:
+                locals_ = list(range(len(ks)))
+            else:
+                done = {i for i in have[(rel, fn, fn_sha)] if i is not None}
+                extra = [i for i in random.Random(f"{seed}:{rel}:{fn}").sample(
+                    range(len(ks)), len(ks)) if i not in done]
+                locals_ = sorted(done | set(extra[:max(0, per_function - len(done))]))
+            plan += [(rel, text, tree, ks[i], fn, fn_sha, i) for i in locals_]
     return plan
+
+
+def migrate(journal: "Journal", files) -> int:
+    """Give the results that predate per-function keys their function's source hash and
+    place, where the file is still as they ran it; returns how many it updated."""
+    entries, n = journal.read(), 0
+    for rel in files:
+        text = (ROOT / rel).read_text()
+        sha = hashlib.sha256(text.encode()).hexdigest()[:16]
+        table = _functions(text, ast.parse(text))
+        for e in entries:
+            if e["file"] == rel and "fn_sha" not in e and e.get("sha") == sha:
+                fn_sha, ks = table[e["function"]]
+                e["fn_sha"], e["local"] = fn_sha, ks.index(e["site"])
+                n += 1
+    if n:
+        tmp = journal.path.with_suffix(".tmp")
+        tmp.write_text("".join(json.dumps(e) + "\n" for e in entries))
+        os.replace(tmp, journal.path)
+    return n
 
 
 def _explained() -> set[str]:
@@ -306,12 +357,15 @@ def report(journal: Journal, files) -> int:
     """Per-function scores from the journal (latest content of each file only): ``score``
     with the whole fast selection, ``before`` with the older tests alone (NEW_TESTS left
     out); equivalent mutants count as killed in both."""
-    shas = {rel: hashlib.sha256((ROOT / rel).read_text().encode()).hexdigest()[:16]
-            for rel in files}
+    tables = {}
+    for rel in files:
+        text = (ROOT / rel).read_text()
+        tables[rel] = _functions(text, ast.parse(text))
     entries = {}
     for e in journal.read():
-        if shas.get(e["file"]) == e["sha"]:
-            entries[(e["file"], e["site"])] = e      # the latest result of a site counts
+        t = tables.get(e["file"], {}).get(e["function"])
+        if t is not None and e.get("fn_sha") == t[0]:
+            entries[_key(e)] = e                     # the latest result of a site counts
     explained = _explained()
     unexplained = []
     print(f"{'function':<44} {'sites':>5} {'run':>4} {'killed':>6} {'older':>5} {'equiv':>5} "
@@ -326,7 +380,7 @@ def report(journal: Journal, files) -> int:
         for _, _, fn in sites:
             n_by_fn[fn] += 1
         stats = defaultdict(lambda: [0, 0, 0, 0, 0])  # run, killed, by older, equiv, alive
-        for (f, _), e in entries.items():
+        for (f, _, _, _), e in entries.items():
             if f != rel:
                 continue
             s = stats[e["function"]]
@@ -380,25 +434,28 @@ def main() -> int:
     files = [args.file] if args.file else args.files
     journal = Journal(args.journal)
     if args.report:
+        migrate(journal, files)
         return report(journal, files)
     only = None
     if args.sites:
         if len(files) != 1:
             raise SystemExit("--sites needs a single --file")
         only = sorted(int(v) for v in args.sites.split(","))
-    plan = _plan(files, None if args.all else args.per_function, args.seed, only)
+    migrate(journal, files)
+    plan = _plan(files, None if args.all else args.per_function, args.seed, only,
+                 journal.read())
     if args.part:
         i, n = (int(v) for v in args.part.split("/"))
         if not 1 <= i <= n:
             raise SystemExit(f"--part: expected I/N with 1 <= I <= N, got {args.part}")
         plan = plan[i - 1::n]
-    latest = {(e["file"], e["sha"], e["site"]): e for e in journal.read()}
+    latest = {_key(e): e for e in journal.read()}
     done = {k for k, e in latest.items() if e["killed"] or not args.rerun_survivors}
-    todo = [p for p in plan if (p[0], p[1], p[3]) not in done]
+    todo = [p for p in plan if (p[0], p[4], p[5], p[6]) not in done]
     print(f"{len(plan)} mutants planned in {len(files)} files, {len(plan) - len(todo)} already "
           f"in {args.journal}, {len(todo)} to run", flush=True)
     if args.list:
-        for rel, _, tree, k, fn in plan:
+        for rel, _, tree, k, fn, _, _ in plan:
             print(f"  {rel}:{k:<4} {site_name(rel, fn, _mutate(tree, k)[1])}")
         return 0
 
@@ -427,7 +484,7 @@ def main() -> int:
     durations = json.loads(timings.read_text()) if timings.is_file() else {}
 
     def run(item):
-        rel, sha, tree, k, fn = item
+        rel, text, tree, k, fn, fn_sha, local = item
         with lock:
             d = free.pop()
         t0 = time.perf_counter()
@@ -441,8 +498,9 @@ def main() -> int:
                 how = f"tests failed: {_first_failure(r.stdout)}" if killed else "survived"
             except subprocess.TimeoutExpired:
                 killed, how = True, "timed out"
-            (d / rel).write_text((ROOT / rel).read_text())
-            entry = {"file": rel, "sha": sha, "site": k, "function": fn, "what": what,
+            (d / rel).write_text(text)
+            entry = {"file": rel, "function": fn, "fn_sha": fn_sha, "local": local, "site": k,
+                     "what": what,
                      "killed": killed, "how": how, "older_first": True,
                      "seconds": round(time.perf_counter() - t0, 1)}
             journal.append(entry)
