@@ -13,8 +13,8 @@ in the same order (docs/model.md), so that a change of one is a change of all.
 
 Packed arrays (offsets in :mod:`armftc.engine.layout`):
 
-* hydrodynamic parameters ``hp`` (19,): added mass (6), linear (6) and quadratic (6) drag,
-  buoyancy;
+* hydrodynamic parameters ``hp`` (20,): added mass (6), linear (6) and quadratic (6) drag,
+  buoyancy B and the displaced mass B / g;
 * MuJoCo plant workspace ``ws``: Jacobians, T, b, the coupled solve's buffers, the body
   velocity ``nu6``, the world velocity and the continuous yaw (:func:`mj_workspace_size`);
 * ARM-FTC gains ``g`` and state ``cs``; RISE gains and state (``ARMFTC_*``, ``RISE_*``).

@@ -181,7 +181,8 @@ def mj_plant_step(mj, tau, tau_u):
     ``env`` (ENV_SIZE,): the water's velocity V_c (world, 3) and its rate (3): the drag and
     the added-mass Coriolis term see nu_r = nu - [R^T V_c; 0], and the added-mass reaction
     -M_A nu_r_dot gets M_A nu_c_dot = M_A [-omega x R^T V_c + R^T V_c_dot; 0] (Fossen's
-    relative-velocity form for an irrotational current); the wrench goes to
+    relative-velocity form for an irrotational current), and the water's acceleration
+    pushes the displaced volume, (B / g) R^T V_c_dot (Froude-Krylov); the wrench goes to
     ``xfrc_applied`` of the body (at its centre of mass, world frame) or, with
     env[ENV_XFRC] = 0, to ``qfrc_applied``; with env[ENV_ACTUATED], the actuators' forces
     (``mj_fwdActuation``) join the coupled solve."""
@@ -222,6 +223,7 @@ def mj_plant_step(mj, tau, tau_u):
     vx, vy, vz = nudc[0], nudc[1], nudc[2]
     for i in range(3):
         nudc[i] = R[i] * env[3] + R[3 + i] * env[4] + R[6 + i] * env[5]
+        fw[i] = nudc[i]                           # R^T V_c_dot, the water's acceleration
     nudc[0] -= q * vz - r * vy                    # - (omega x v_c)
     nudc[1] -= r * vx - p * vz
     nudc[2] -= p * vy - q * vx
@@ -234,7 +236,10 @@ def mj_plant_step(mj, tau, tau_u):
     up = R[6:9]
     nonacc_wrench(hp, nu_r, up, f, wrench)
     for i in range(3):
-        wrench[i] += hp[i] * nudc[i]
+        # the added mass's reaction to the water's motion, and the pressure gradient that
+        # accelerates the water acting on the displaced volume (Froude-Krylov, at the
+        # centre of buoyancy: no moment about the origin)
+        wrench[i] += hp[i] * nudc[i] + hp[19] * fw[i]
     mj_fullM(ma, da, mass.ctypes.data)
     qfrc_other = vecs[0]
     actuated = env[ENV_ACTUATED] != 0.0
