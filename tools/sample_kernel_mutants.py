@@ -287,8 +287,9 @@ def _functions(text: str, tree: ast.Module) -> dict[str, tuple[str, list[int]]]:
 
 def _key(e: dict) -> tuple:
     """A result's identity: the function (by name and source) and the site's place in it,
-    so that editing one function leaves the results of the others valid."""
-    return e["file"], e["function"], e.get("fn_sha"), e.get("local")
+    so that editing one function leaves the results of the others valid, and a function
+    moved to another file unchanged keeps its results."""
+    return e["function"], e.get("fn_sha"), e.get("local")
 
 
 def _plan(files, per_function: int | None, seed: int, only: list[int] | None,
@@ -299,7 +300,7 @@ def _plan(files, per_function: int | None, seed: int, only: list[int] | None,
     by the file and the function."""
     have = defaultdict(set)
     for e in journal:
-        have[(e["file"], e["function"], e.get("fn_sha"))].add(e.get("local"))
+        have[(e["function"], e.get("fn_sha"))].add(e.get("local"))
     plan = []
     for rel in files:
         text = (ROOT / rel).read_text()
@@ -310,7 +311,7 @@ def _plan(files, per_function: int | None, seed: int, only: list[int] | None,
             elif per_function is None or len(ks) <= per_function:
                 locals_ = list(range(len(ks)))
             else:
-                done = {i for i in have[(rel, fn, fn_sha)] if i is not None}
+                done = {i for i in have[(fn, fn_sha)] if i is not None}
                 extra = [i for i in random.Random(f"{seed}:{rel}:{fn}").sample(
                     range(len(ks)), len(ks)) if i not in done]
                 locals_ = sorted(done | set(extra[:max(0, per_function - len(done))]))
@@ -361,11 +362,12 @@ def report(journal: Journal, files) -> int:
     for rel in files:
         text = (ROOT / rel).read_text()
         tables[rel] = _functions(text, ast.parse(text))
+    where = {(fn, t[0]): rel for rel, table in tables.items() for fn, t in table.items()}
     entries = {}
     for e in journal.read():
-        t = tables.get(e["file"], {}).get(e["function"])
-        if t is not None and e.get("fn_sha") == t[0]:
-            entries[_key(e)] = e                     # the latest result of a site counts
+        rel = where.get((e["function"], e.get("fn_sha")))
+        if rel is not None:                          # the latest result of a site counts
+            entries[_key(e)] = dict(e, file=rel)
     explained = _explained()
     unexplained = []
     print(f"{'function':<44} {'sites':>5} {'run':>4} {'killed':>6} {'older':>5} {'equiv':>5} "
@@ -380,8 +382,8 @@ def report(journal: Journal, files) -> int:
         for _, _, fn in sites:
             n_by_fn[fn] += 1
         stats = defaultdict(lambda: [0, 0, 0, 0, 0])  # run, killed, by older, equiv, alive
-        for (f, _, _, _), e in entries.items():
-            if f != rel:
+        for e in entries.values():
+            if e["file"] != rel:
                 continue
             s = stats[e["function"]]
             s[0] += 1
@@ -451,7 +453,7 @@ def main() -> int:
         plan = plan[i - 1::n]
     latest = {_key(e): e for e in journal.read()}
     done = {k for k, e in latest.items() if e["killed"] or not args.rerun_survivors}
-    todo = [p for p in plan if (p[0], p[4], p[5], p[6]) not in done]
+    todo = [p for p in plan if (p[4], p[5], p[6]) not in done]
     print(f"{len(plan)} mutants planned in {len(files)} files, {len(plan) - len(todo)} already "
           f"in {args.journal}, {len(todo)} to run", flush=True)
     if args.list:
