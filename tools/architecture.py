@@ -1,6 +1,6 @@
 """The package's plan, measured: lines per subpackage, the import graph (arrows, circles,
 imports that run upward through the floors), functions over the length limit and public
-functions with too many parameters.
+functions with too many positional parameters.
 
     python tools/architecture.py            # the figures
     python tools/architecture.py --check    # exit 1 where a limit is broken
@@ -10,7 +10,11 @@ level or inside a function (a lazy import is still a dependency). A module's flo
 first entry of ``FLOORS`` whose prefix names it; an arrow runs upward when it goes to a
 higher floor. Circles are the strongly connected components of the module graph with more
 than one module. The kernels (``armftc.engine``) are exempt from the function-length limit:
-a compiled loop is one function by necessity.
+a compiled loop is one function by necessity. They are exempt from the parameter limit too:
+numba passes arrays positionally, and the engine's boundary is its typed bundles
+(``engine/layout.py``). The limit counts positional parameters: a keyword-only argument
+(``simulate(..., decimation=10)``) is named at every call and cannot be passed in the wrong
+place, as in python-control's and SciPy's solvers.
 """
 
 from __future__ import annotations
@@ -40,7 +44,7 @@ FLOORS = (
     ("apps", ("armftc.apps",)),
 )
 MAX_FUNCTION_LINES = 120
-MAX_PUBLIC_PARAMETERS = 12
+MAX_PUBLIC_PARAMETERS = 6
 
 
 def module_name(path: Path) -> str:
@@ -137,10 +141,11 @@ def long_functions(path: Path, exempt: bool) -> list[tuple[str, int]]:
 
 
 def wide_public_functions(path: Path) -> list[tuple[str, int]]:
-    """Public functions and methods (no leading underscore in the module path or the
-    name) with more than MAX_PUBLIC_PARAMETERS parameters (self and cls not counted)."""
+    """Public functions and methods outside the engine (no leading underscore in the module
+    path or the name) with more than MAX_PUBLIC_PARAMETERS positional parameters (self and
+    cls not counted)."""
     mod = module_name(path)
-    if any(part.startswith("_") for part in mod.split(".")):
+    if any(part.startswith("_") for part in mod.split(".")) or mod.startswith("armftc.engine"):
         return []
     out = []
 
@@ -152,7 +157,7 @@ def wide_public_functions(path: Path) -> list[tuple[str, int]]:
                 name = child.name
                 if public and (not name.startswith("_") or name == "__init__"):
                     a = child.args
-                    params = [p.arg for p in a.posonlyargs + a.args + a.kwonlyargs]
+                    params = [p.arg for p in a.posonlyargs + a.args]
                     params = [p for p in params if p not in ("self", "cls")]
                     if len(params) > MAX_PUBLIC_PARAMETERS:
                         out.append((f"{prefix}.{name}", len(params)))
@@ -200,7 +205,8 @@ def main(argv=None) -> int:
     print(f"\nfunctions over {MAX_FUNCTION_LINES} lines (outside the engine): {len(longs)}")
     for name, n in longs:
         print(f"  {name}: {n} lines")
-    print(f"public functions with more than {MAX_PUBLIC_PARAMETERS} parameters: {len(wides)}")
+    print(f"public functions outside the engine with more than {MAX_PUBLIC_PARAMETERS} "
+          f"positional parameters: {len(wides)}")
     for name, n in wides:
         print(f"  {name}: {n} parameters")
     bad = loops or len(upward) > args.max_upward or engine_out or longs or wides

@@ -17,6 +17,7 @@ Workers ignore Ctrl-C (the main process decides what to keep) and are spawned fr
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -204,15 +205,20 @@ def _worker_init() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+@dataclasses.dataclass(frozen=True)
 class CampaignResult:
     """What :func:`run_campaign` did: ``ran`` (runs done now), ``skipped`` (already there),
     ``retried`` (chunks submitted again after a worker died), ``wall_s``, ``sim_s``
     (simulated seconds of the runs done now), ``out``; ``rows`` (without ``out``: the rows,
     in run order)."""
 
-    def __init__(self, out, ran, skipped, retried, wall_s, sim_s, rows=None):
-        self.out, self.ran, self.skipped, self.retried = out, ran, skipped, retried
-        self.wall_s, self.sim_s, self.rows = wall_s, sim_s, rows
+    out: Path | None
+    ran: int
+    skipped: int
+    retried: int
+    wall_s: float
+    sim_s: float
+    rows: list | None = None
 
     def table(self):
         return load_results(self.out)
@@ -277,8 +283,8 @@ def run_campaign(spec: CampaignSpec, out: str | Path | None, *, workers: int | N
                  workers=workers, retries=retries, state=state)
     if kept is not None:
         kept.sort(key=lambda r: r["run"])
-    return CampaignResult(out, len(todo), len(done), state["retried"],
-                          time.perf_counter() - t0, state["sim"], kept)
+    return CampaignResult(out=out, ran=len(todo), skipped=len(done), retried=state["retried"],
+                          wall_s=time.perf_counter() - t0, sim_s=state["sim"], rows=kept)
 
 
 def _execute(spec_dict, chunks, finished, *, backend, ray_address, workers, retries, state):

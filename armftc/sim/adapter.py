@@ -74,7 +74,7 @@ class Fused:
             return None
         return cls(plant, pargs, cargs, rargs, dargs, noise)
 
-    def run(self, k0, k1, n_rows, decimation, t0, control_dt, substeps, reach_threshold,
+    def run(self, k0, k1, *, n_rows, decimation, t0, control_dt, substeps, reach_threshold,
             capsize_rad, rows, row0, acc) -> tuple[int, int]:
         """Control steps k0 .. k1 - 1 (see closed_loop); the plant's clock and last forces
         follow."""

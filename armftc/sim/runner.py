@@ -486,8 +486,10 @@ def _run_fused(fused, result, rows, acc, n_rows, decimation, t0, control_dt, sub
     while k < n_rows:
         k1 = min(n_rows, k + span)
         keep.make_room((k1 + decimation - 1) // decimation)
-        status, k_end = fused.run(k, k1, n_rows, decimation, t0, control_dt, substeps,
-                                  reach_threshold, capsize_rad, rows, result.offset, acc)
+        status, k_end = fused.run(k, k1, n_rows=n_rows, decimation=decimation, t0=t0,
+                                  control_dt=control_dt, substeps=substeps,
+                                  reach_threshold=reach_threshold, capsize_rad=capsize_rad,
+                                  rows=rows, row0=result.offset, acc=acc)
         j0, j1 = result.n, (k_end + decimation - 1) // decimation
         result.n = j1
         steps_done[0] = k_end

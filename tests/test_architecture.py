@@ -1,0 +1,60 @@
+"""The package's plan holds: no import circles, nothing imported from a higher floor, the
+engine free of the rest of armftc (``tools/architecture.py``), and the checker itself finds
+a circle, a lazy import and a wide function when one is there."""
+
+import importlib.util
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+TOOL = ROOT / "tools" / "architecture.py"
+
+
+def _tool():
+    spec = importlib.util.spec_from_file_location("architecture_tool", TOOL)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_the_package_keeps_its_plan():
+    p = subprocess.run([sys.executable, str(TOOL), "--check", "--max-upward", "0"],
+                       capture_output=True, text=True, cwd=ROOT)
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert "0 circles, 0 upward" in p.stdout
+    assert "engine imports outside armftc.engine: none" in p.stdout
+
+
+def test_the_checker_finds_circles_lazy_imports_and_wide_functions(tmp_path, monkeypatch):
+    arch = _tool()
+    pkg = tmp_path / "armftc"
+    (pkg / "engine").mkdir(parents=True)
+    (pkg / "sim").mkdir()
+    for d in (pkg, pkg / "engine", pkg / "sim"):
+        (d / "__init__.py").write_text("")
+    # the engine reaches up into sim inside a function: a lazy import is still an arrow
+    (pkg / "engine" / "loop.py").write_text(textwrap.dedent("""
+        def run():
+            from armftc.sim import runner
+            return runner
+    """))
+    (pkg / "sim" / "runner.py").write_text(textwrap.dedent("""
+        from ..engine import loop
+
+        def simulate(a, b, c, d, e, f, g, *, h=1):
+            return loop
+    """))
+    monkeypatch.setattr(arch, "ROOT", tmp_path)
+    files = sorted(pkg.rglob("*.py"))
+    modules = {arch.module_name(f) for f in files}
+    graph = {arch.module_name(f): arch.imports_of(f, modules) for f in files}
+    assert graph["armftc.engine.loop"] == {"armftc.sim.runner"}
+    assert graph["armftc.sim.runner"] == {"armftc.engine.loop"}
+    assert arch.circles(graph) == [["armftc.engine.loop", "armftc.sim.runner"]]
+    assert arch.floor_of("armftc.engine.loop") < arch.floor_of("armftc.sim.runner")
+    # seven positional parameters break the limit; the keyword-only one does not count
+    assert arch.wide_public_functions(pkg / "sim" / "runner.py") == [
+        ("armftc.sim.runner.simulate", 7)]
+    assert arch.wide_public_functions(pkg / "engine" / "loop.py") == []
