@@ -21,6 +21,45 @@ STATUS = {ST_OK: "ok", ST_MUJOCO_WARNING: "MuJoCo warning",
           ST_TIME_BACKWARDS: "time went backwards"}
 
 
+# ----------------------------------------------------------------------------- rows
+#: (name, width) of a result row's columns before nu, the telemetry and the extras
+#: (armftc.engine.loop.columns builds the full layout from it)
+ROW_FIXED = (("t", 1), ("eta", 4), ("eta_dot", 4), ("eta_d", 4), ("eta_d_dot", 4), ("e", 4),
+             ("tau_cmd", 4), ("tau_applied", 4), ("tau_disturbance", 4), ("position", 3),
+             ("quat", 4), ("rpy", 3))
+
+
+def _starts(fields):
+    out, c = [], 0
+    for _, width in fields:
+        out.append(c)
+        c += width
+    return out + [c]
+
+
+#: where each of ROW_FIXED's columns starts, and C_NU where nu starts after them
+(R_T, R_ETA, R_ETA_DOT, R_ETA_D, R_ETA_D_DOT, R_E, R_TAU, R_TAU_A, R_TAU_D, R_POS, R_QUAT,
+ R_RPY, C_NU) = _starts(ROW_FIXED)
+
+#: the extra columns' offsets ``c_ext`` (-1: absent): thrust (n), thrust set-points (n),
+#: achieved wrench (6), allocation scale (1), current (3), the state the controller saw (4)
+X_THRUST, X_SETPOINT, X_WRENCH, X_SCALE, X_CURRENT, X_SEEN = 0, 1, 2, 3, 4, 5
+X_SIZE = 6
+
+#: the online statistics ``acc`` (ACC_SIZE,): per-axis sums of e^2 over the run and over
+#: its second half, max |e|, saturated steps, sum of tau_applied^2 (4 each), max |roll| and
+#: |pitch|, the last row with ||s|| above the reaching threshold, whether every ||s|| was
+#: finite, the first row past the capsize angle and both angles there
+ACC_SUM_E2, ACC_TAIL_E2, ACC_MAX_E, ACC_SAT, ACC_EFFORT = 0, 4, 8, 12, 16
+ACC_MAX_RP, ACC_LAST_ABOVE, ACC_S_FINITE, ACC_CAPSIZE_ROW, ACC_CAPSIZE_RP = 20, 22, 23, 24, 25
+ACC_SIZE = 27
+
+#: the closed loop's scratch ``buf`` (BUF_SIZE,) as its caller reads it back: the last
+#: command, applied force and disturbance (4 each, from BUF_TAU on) and the code a law
+#: returned (BUF_LAW_CODE)
+BUF_TAU, BUF_LAW_CODE, BUF_SIZE = 28, 60, 96
+
+
 # ----------------------------------------------------------------------------- bundles
 # The closed loop's arguments travel as these named tuples (numba types each field on its
 # own, so a bundle costs nothing at run time); every field keeps the meaning its name says
@@ -46,7 +85,7 @@ LawArgs = namedtuple("LawArgs", "params state tel_idx s_lo")
 #: sees (on, sigma and bias, generator state)
 Signals = namedtuple("Signals", "ref_kind ref_p dist_kind dist_p noise_on sn sn_rng")
 #: where results go: the extra columns' offsets, the reaching threshold, the capsize angle,
-#: the rows (row j = k // decimation at rows[j - row0]), the online statistics, scratch (96,)
+#: the rows (row j = k // decimation at rows[j - row0]), the online statistics, scratch (BUF_SIZE,)
 Outputs = namedtuple("Outputs", "c_ext reach_threshold capsize_rad rows row0 acc buf")
 #: a plant's thrusters for the kernels: packed parameters (armftc.engine.effects TP_*), the
 #: 6 x n wrench matrix, the allocation's matrix, limits, facet normals and offsets, scratch

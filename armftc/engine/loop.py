@@ -35,15 +35,14 @@ from armftc.engine._base import _jit
 
 import numba as nb
 
-from armftc.engine.layout import (DIST_NONE, PLANT_MUJOCO, ST_NONFINITE_COMMAND,
-                                  ST_NONFINITE_STATE, ST_OK, ST_TIME_BACKWARDS, Mujoco,
-                                  Simplified)
+from armftc.engine.layout import (  # noqa: F401  (the ACC_*, X_* names: loop.* for callers)
+    ACC_CAPSIZE_ROW, ACC_CAPSIZE_RP, ACC_EFFORT, ACC_LAST_ABOVE, ACC_MAX_E, ACC_MAX_RP,
+    ACC_S_FINITE, ACC_SAT, ACC_SIZE, ACC_SUM_E2, ACC_TAIL_E2, BUF_LAW_CODE, BUF_SIZE, BUF_TAU,
+    C_NU, DIST_NONE, PLANT_MUJOCO, R_E, R_ETA, R_ETA_D, R_ETA_D_DOT, R_ETA_DOT, R_POS, R_QUAT,
+    R_RPY, R_T, R_TAU, R_TAU_A, R_TAU_D, ROW_FIXED, ST_NONFINITE_COMMAND, ST_NONFINITE_STATE,
+    ST_OK, ST_TIME_BACKWARDS, X_CURRENT, X_SCALE, X_SEEN, X_SETPOINT, X_SIZE, X_THRUST,
+    X_WRENCH, Mujoco, Simplified)
 
-#: (name, width) of the row columns before nu and the telemetry
-_FIXED = (("t", 1), ("eta", 4), ("eta_dot", 4), ("eta_d", 4), ("eta_d_dot", 4), ("e", 4),
-          ("tau_cmd", 4), ("tau_applied", 4), ("tau_disturbance", 4), ("position", 3),
-          ("quat", 4), ("rpy", 3))
-C_NU = 43
 #: prefix of the telemetry columns' names
 TEL = "telemetry/"
 
@@ -59,7 +58,7 @@ def columns(nnu: int, telemetry: dict, extras: dict | None = None) -> dict[str, 
     whose telemetry layout is ``telemetry`` (name -> (start, stop) of its state), then the
     ``extras`` (name -> width, :func:`extra_widths`)."""
     out, c = {}, 0
-    for name, width in _FIXED + (("nu", nnu),) + tuple((TEL + k, b - a) for k, (a, b)
+    for name, width in ROW_FIXED + (("nu", nnu),) + tuple((TEL + k, b - a) for k, (a, b)
                                                        in telemetry.items()) + tuple(
             (EXT + k, w) for k, w in (extras or {}).items()):
         out[name] = slice(c, c + width)
@@ -80,11 +79,6 @@ def telemetry_index(telemetry: dict) -> np.ndarray:
     """The state indices the loop copies into a row's telemetry columns, in order."""
     idx = [i for a, b in telemetry.values() for i in range(a, b)]
     return np.array(idx, dtype=np.int64)
-
-
-ACC_SUM_E2, ACC_TAIL_E2, ACC_MAX_E, ACC_SAT, ACC_EFFORT = 0, 4, 8, 12, 16
-ACC_MAX_RP, ACC_LAST_ABOVE, ACC_S_FINITE, ACC_CAPSIZE_ROW, ACC_CAPSIZE_RP = 20, 22, 23, 24, 25
-ACC_SIZE = 27
 
 
 def new_acc() -> np.ndarray:
@@ -143,12 +137,6 @@ def accumulate_effort(acc, tau_applied):
         acc[ACC_EFFORT + i] += tau_applied[i] * tau_applied[i]
 
 
-#: extra columns' offsets ``c_ext`` (-1: absent): thrust (n), thrust set-points (n),
-#: achieved wrench (6), allocation scale (1), current (3), the state the controller saw (4)
-X_THRUST, X_SETPOINT, X_WRENCH, X_SCALE, X_CURRENT, X_SEEN = 0, 1, 2, 3, 4, 5
-X_SIZE = 6
-
-
 @_jit
 def _put(row, c, src, n):
     """row[c:c + n] = src[:n] when the column exists (c >= 0)."""
@@ -174,7 +162,8 @@ def closed_loop(span, plant, law, la, sig, out):
     c_ext, reach_threshold, capsize_rad, rows, row0, acc, buf = out
     eta, eta_dot, nu4, rpy = buf[0:4], buf[4:8], buf[8:12], buf[12:16]
     r_eta, r_dot, r_ddot = buf[16:20], buf[20:24], buf[24:28]
-    tau, tau_a, tau_u = buf[28:32], buf[32:36], buf[36:40]
+    tau, tau_a, tau_u = buf[BUF_TAU:BUF_TAU + 4], buf[BUF_TAU + 4:BUF_TAU + 8], \
+        buf[BUF_TAU + 8:BUF_TAU + 12]
     s_eta, s_eta_dot, s_nu4, s_rpy = buf[40:44], buf[44:48], buf[48:52], buf[52:56]
     no_s = buf[56:60]
     m_eta, m_eta_dot, m_nu4 = buf[64:68], buf[68:72], buf[72:76]
@@ -202,25 +191,25 @@ def closed_loop(span, plant, law, la, sig, out):
         else:
             bad = law(t, eta, eta_dot, nu4, r_eta, r_dot, r_ddot, tau_max, lp, cs, tau)
         if bad:
-            buf[60] = bad
+            buf[BUF_LAW_CODE] = bad
             return ST_TIME_BACKWARDS, k
         keep = k % decimation == 0
         j = k // decimation
         if keep:
             row = rows[j - row0]
-            row[0] = t
+            row[R_T] = t
             for i in range(4):
-                row[1 + i] = eta[i]
-                row[5 + i] = eta_dot[i]
-                row[9 + i] = r_eta[i]
-                row[13 + i] = r_dot[i]
-                row[17 + i] = r_eta[i] - eta[i]
-                row[21 + i] = tau[i]
+                row[R_ETA + i] = eta[i]
+                row[R_ETA_DOT + i] = eta_dot[i]
+                row[R_ETA_D + i] = r_eta[i]
+                row[R_ETA_D_DOT + i] = r_dot[i]
+                row[R_E + i] = r_eta[i] - eta[i]
+                row[R_TAU + i] = tau[i]
             if plant_kind == PLANT_MUJOCO:
                 for i in range(3):
-                    row[33 + i] = xpos[body, i]
+                    row[R_POS + i] = xpos[body, i]
                 for i in range(4):
-                    row[36 + i] = xquat[body, i]
+                    row[R_QUAT + i] = xquat[body, i]
                 nu6 = K.mj_nu6(ws)
                 if nnu == 6:
                     for i in range(6):
@@ -232,15 +221,15 @@ def closed_loop(span, plant, law, la, sig, out):
                     row[C_NU + 3] = nu6[5]
             else:
                 for i in range(3):
-                    row[33 + i] = eta[i]
-                row[36] = math.cos(0.5 * eta[3])
-                row[37] = 0.0
-                row[38] = 0.0
-                row[39] = math.sin(0.5 * eta[3])
+                    row[R_POS + i] = eta[i]
+                row[R_QUAT] = math.cos(0.5 * eta[3])
+                row[R_QUAT + 1] = 0.0
+                row[R_QUAT + 2] = 0.0
+                row[R_QUAT + 3] = math.sin(0.5 * eta[3])
                 for i in range(4):
                     row[C_NU + i] = sstate[4 + i]
             for i in range(3):
-                row[40 + i] = rpy[i]
+                row[R_RPY + i] = rpy[i]
             for i in range(tel_idx.shape[0]):
                 row[tel_s + i] = cs[tel_idx[i]]
             _put(row, c_ext[X_THRUST], act, act.shape[0])      # the thrust at t_k
@@ -287,8 +276,8 @@ def closed_loop(span, plant, law, la, sig, out):
         if keep:
             row = rows[j - row0]
             for i in range(4):
-                row[25 + i] = tau_a[i]
-                row[29 + i] = tau_u[i]
+                row[R_TAU_A + i] = tau_a[i]
+                row[R_TAU_D + i] = tau_u[i]
             _put(row, c_ext[X_SETPOINT], ctrl, ctrl.shape[0])
             _put(row, c_ext[X_WRENCH], ach, 6)
             _put(row, c_ext[X_SCALE], aux, 1)

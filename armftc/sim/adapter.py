@@ -59,7 +59,7 @@ class Fused:
         self.s_lo = cargs.telemetry["s"][0] if "s" in cargs.telemetry else -1
         self.noise = L.NO_NOISE if noise is None else (True, *noise.packed())
         self.signals = Y.Signals(rargs[0], rargs[1], dargs[0], dargs[1], *self.noise)
-        self.buf = np.zeros(96)
+        self.buf = np.zeros(Y.BUF_SIZE)
         self.steps = np.zeros(1, dtype=np.int64)
 
     @classmethod
@@ -94,7 +94,7 @@ class Fused:
         if status in (Y.ST_MUJOCO_WARNING, Y.ST_NOT_POSITIVE_DEFINITE):
             # the step that raised does not count, as in Plant.step
             steps -= 1
-        plant.kernel_advanced(steps, b[28:40] if (k > k0 or status) else None)
+        plant.kernel_advanced(steps, b[Y.BUF_TAU:Y.BUF_TAU + 12] if (k > k0 or status) else None)
         return int(status), int(k)
 
     def error(self, status: int, k: int, controller_name: str) -> BaseException:
@@ -104,10 +104,10 @@ class Fused:
         plant = self.plant
         if status == Y.ST_NONFINITE_COMMAND:
             return SimulationDivergedError(plant.t, plant.state_vector(),
-                                           f"non-finite command tau = {self.buf[28:32]}")
+                                           f"non-finite command tau = {self.buf[Y.BUF_TAU:Y.BUF_TAU + 4]}")
         if status == Y.ST_TIME_BACKWARDS:
             from armftc.controllers.compiled import law_error
-            return ValueError(law_error(controller_name, int(self.buf[60]), plant.t))
+            return ValueError(law_error(controller_name, int(self.buf[Y.BUF_LAW_CODE]), plant.t))
         if status == Y.ST_NONFINITE_STATE:
             return SimulationDivergedError(plant.t, plant.state_vector())
         try:
