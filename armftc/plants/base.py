@@ -155,11 +155,14 @@ class Plant(abc.ABC):
         ctrl = np.zeros(n) if ctrl is None else ctrl
         act = np.zeros(n) if act is None else act
         cur, rng = (Current() if current is None else current).packed()
-        self._fx = Effects(cur, rng, actuators is not None, th, ctrl, act, np.zeros(6),
-                           np.zeros(4), np.zeros(E.AUX_SIZE))
-        self._fx.aux[E.AUX_SCALE] = 1.0     # no command scaled down before the first step
+        self._fx = Effects(np.empty_like(cur), np.empty_like(rng), actuators is not None, th,
+                           ctrl, act, np.zeros(6), np.zeros(4), np.zeros(E.AUX_SIZE))
+        self._reset_effects()
 
     def _reset_effects(self) -> None:
+        """The effects' state at t = 0: the current's initial value and generator, thrusts,
+        set-points and forces 0, no command scaled down yet (scale 1)."""
+        from armftc.engine import effects as E
         from armftc.model.environment import Current
         cur, rng = (Current() if self.current is None else self.current).packed()
         fx = self._fx
@@ -167,7 +170,6 @@ class Plant(abc.ABC):
         fx.rng[:] = rng
         for a in (fx.ctrl, fx.act, fx.ach, fx.tau_a, fx.aux):
             a[...] = 0.0
-        from armftc.engine import effects as E
         fx.aux[E.AUX_SCALE] = 1.0
 
     @property
