@@ -5,7 +5,7 @@
      y port, z up (FLU); the body origin is the centre of buoyancy and the hydrodynamic
      reference point (docs/model.md section 8).
 
-     The inertial values are the defaults of armftc.params.AUVParams (the single source of
+     The inertial values are the defaults of armftc.model.params.AUVParams (the single source of
      truth): armftc writes params.mass, params.inertia and params.cg into the compiled model,
      and tests/test_models.py checks that the numbers here equal those defaults.
      All geoms are visual only (class "visual": group 2, no mass, no collisions).

@@ -7,13 +7,13 @@
      centre of buoyancy and the hydrodynamic reference point, and the CG is 0.01 m below it.
 
      Inertia: 13.5 kg, principal moments about the CG 0.26 / 0.23 / 0.37 kg m^2 (body axes).
-     armftc.vehicle.Vehicle.load writes its AUVParams (mass, inertia, CG, gravity) over these
+     armftc.vehicles.vehicle.Vehicle.load writes its AUVParams (mass, inertia, CG, gravity) over these
      numbers in the compiled model, as for every model.
 
      Visual hull (all geoms visual only: class "visual" or its children "fin", "thruster",
      "window" of auv_common.xml: group 2, no mass, no collisions; materials of
      bluerov2_common.xml). Geom types are box, cylinder, sphere and ellipsoid only, all of
-     which armftc.shapes.hull_shapes maps to Rerun. Overall 0.458 m long (side panels,
+     which armftc.viz.shapes.hull_shapes maps to Rerun. Overall 0.458 m long (side panels,
      x = -0.229 .. 0.229), 0.56 m wide (vertical-thruster clamps, y = -0.28 .. 0.28) and
      0.265 m high (frame, z = -0.15 .. 0.115; the vertical thrusters' hubs stay inside).
        - two black side panels (y = +-0.163, 12 mm thick), an open frame with rounded corners:

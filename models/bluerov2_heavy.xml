@@ -23,7 +23,8 @@
   <include file="bluerov2_actuators.xml"/>
 
   <keyframe>
-    <!-- Neutral trim: at the origin, level, at rest (B = W, CG below the origin). -->
+    <!-- At the origin, level, at rest. The preset vehicle is 0.98 N heavy in water
+         (W = 132.4 N, B = 131.5 N), so from here it sinks slowly unless held. -->
     <key name="neutral" qpos="0 0 0 1 0 0 0" qvel="0 0 0 0 0 0" act="0 0 0 0 0 0 0 0"/>
   </keyframe>
 </mujoco>

@@ -44,6 +44,12 @@ def test_parameters_are_written_into_the_model():
     np.testing.assert_array_equal(b.ipos, [0.01, -0.02, -0.1])
     np.testing.assert_array_equal(b.iquat, [1, 0, 0, 0])
     np.testing.assert_array_equal(v.model.opt.gravity, [0, 0, -9.7])
+    # the CG marker the viewer shows follows the written CG, on both models' bodies
+    for model in ("auv.xml", "bluerov2_heavy.xml"):
+        v = Vehicle.load(model, params=p)
+        site = v.model.site("cg")
+        assert v.model.site_bodyid[site.id] == v.model.body("auv").id
+        np.testing.assert_array_equal(site.pos, [0.01, -0.02, -0.1])
 
 
 @pytest.mark.parametrize("dof", [6, 4])

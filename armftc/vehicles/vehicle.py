@@ -74,13 +74,17 @@ def _compiled(path: str, mtime_ns: int, size: int, not_simple: str | None) -> mu
 
 def write_params(model: mujoco.MjModel, body_id: int, params: AUVParams) -> None:
     """Write the rigid body of ``params`` into a compiled model: mass, inertia and CG of the
-    body (principal axes = body axes) and gravity. Run ``mj_setConst`` afterwards for the
-    constants derived from them."""
+    body (principal axes = body axes) and gravity; the body's ``cg`` marker site, where it
+    has one, moves to the CG. Run ``mj_setConst`` afterwards for the constants derived from
+    them."""
     model.body_mass[body_id] = params.mass
     model.body_inertia[body_id] = params.inertia
     model.body_ipos[body_id] = params.cg
     model.body_iquat[body_id] = (1.0, 0.0, 0.0, 0.0)   # principal axes = body axes
     model.opt.gravity[:] = (0.0, 0.0, -params.gravity)
+    site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "cg")
+    if site >= 0 and model.site_bodyid[site] == body_id:
+        model.site_pos[site] = params.cg
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
