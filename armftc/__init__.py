@@ -25,6 +25,7 @@ from armftc.controllers import (ARMFTC, ARMFTCGains, Controller, KnownParameterF
                                 RISEGains, State, make_controller)
 from armftc.model.regressor import known_phi, regressor
 from armftc.sim.runner import SimulationResult, simulate
+from armftc.vehicles.presets import VEHICLES, VehiclePreset, preset
 
 __all__ = [
     "AUVParams", "Helix", "Constant", "ReferenceSample", "PaperDisturbance", "NoDisturbance",
@@ -32,6 +33,7 @@ __all__ = [
     "PLANTS", "Controller", "State", "ARMFTC", "ARMFTCGains", "KnownParameterFTC", "RISE",
     "RISEGains", "make_controller", "known_phi", "regressor", "SimulationResult", "simulate",
     "Vehicle", "Thrusters", "Current", "SensorNoise", "PlantOptions", "make_vehicle_plant",
+    "VEHICLES", "VehiclePreset", "preset",
 ]
 
 #: names imported on first use (module: names), see __getattr__

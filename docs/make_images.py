@@ -75,13 +75,14 @@ def main() -> None:
 def bluerov2_frames(path: Path) -> None:
     from PIL import Image
 
-    from armftc.sim.factory import DEFAULT_HOLD, PlantOptions, helix_for, make_vehicle_plant
+    from armftc.sim.factory import PlantOptions, make_vehicle_plant
+    from armftc.vehicles.presets import preset
 
-    opts = PlantOptions(vehicle="bluerov2-heavy", actuators="thrusters", hold=DEFAULT_HOLD,
+    opts = PlantOptions(vehicle="bluerov2-heavy", actuators="thrusters", hold=preset("bluerov2-heavy").hold,
                         current=(0.2, 0.0, 0.0))
     plant, vehicle = make_vehicle_plant("mujoco", options=opts)
     r = armftc.simulate(plant, make_controller("armftc", plant.params),
-                        helix_for("bluerov2-heavy"), 30.0, eta0=(0.0, 1.0, 0.0, 0.0))
+                        preset("bluerov2-heavy").helix, 30.0, eta0=(0.0, 1.0, 0.0, 0.0))
     renderer = FrameRenderer(vehicle=vehicle, width=480, height=360, workers=0)
     Image.fromarray(frame_grid(renderer, r, (0.5, 3.0, 12.0, 25.0))).save(path)
 

@@ -23,11 +23,12 @@ from armftc.model.environment import (DEFAULT_SENSOR_SIGMA, Current, SensorNoise
 from armftc.model.params import AUVParams
 from armftc.plants.mujoco import MujocoPlant
 from armftc.plants.simplified import SimplifiedPlant
-from armftc.sim.factory import PlantOptions, helix_for, make_vehicle_plant
+from armftc.sim.factory import PlantOptions, make_vehicle_plant
 from armftc.vehicles.vehicle import Vehicle
+from armftc.vehicles.presets import preset
 
 BLUE = "bluerov2-heavy"
-REF = helix_for(BLUE)
+REF = preset(BLUE).helix
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +44,7 @@ def thrusters(vehicle):
 # ----------------------------------------------------------------------------- the preset
 def test_preset_carries_the_cited_numbers(vehicle):
     """von Benzon et al. (2022) Table A1 in AUVParams and in the compiled model."""
-    p = AUVParams.preset(BLUE)
+    p = preset(BLUE).params
     assert p.mass == 13.5 and p.inertia == (0.26, 0.23, 0.37)
     assert p.added_mass == (6.36, 7.12, 18.68, 0.189, 0.135, 0.222)
     assert p.linear_damping == (13.7, 0.0, 33.0, 0.0, 0.8, 0.0)
@@ -64,15 +65,15 @@ def test_preset_carries_the_cited_numbers(vehicle):
     np.testing.assert_array_equal(m.actuator_dynprm[:, 0], [0.1] * 8)
     assert all(t == mujoco.mjtDyn.mjDYN_FILTEREXACT for t in m.actuator_dyntype)
     # the paper's preset is the default vehicle
-    assert AUVParams.preset("paper") == AUVParams()
+    assert preset("paper").params == AUVParams()
     with pytest.raises(ValueError, match="unknown vehicle"):
-        AUVParams.preset("nautilus")
+        preset("nautilus")
 
 
 def test_known_parameters_follow_the_preset():
     """phi_bar of the known controller is derived from the preset's 4-DOF model."""
     from armftc.model.regressor import known_phi
-    p = AUVParams.preset(BLUE)
+    p = preset(BLUE).params
     phi = known_phi(p)
     assert phi[0] == pytest.approx(13.5 + 6.36) and phi[1] == pytest.approx(13.5 + 7.12)
     assert phi[26] == pytest.approx(0.37 + 0.222)          # I_z - N_rdot
@@ -99,7 +100,7 @@ def test_actuator_matrix_is_the_site_geometry(vehicle, thrusters):
 def test_ideal_limits_are_the_thrusters_capacity(thrusters):
     """tau_max of the preset (the ideal actuator's clip) is what the thrusters deliver along
     each axis alone, both ways."""
-    np.testing.assert_allclose(thrusters.capacity(), AUVParams.preset(BLUE).tau_max,
+    np.testing.assert_allclose(thrusters.capacity(), preset(BLUE).params.tau_max,
                                rtol=1e-9)
 
 
@@ -187,7 +188,7 @@ def test_roll_pitch_hold_levels_the_vehicle(vehicle):
 def _neutral():
     """The BlueROV2 neutrally buoyant with its CG at the CB: no hydrostatic energy, so the
     kinetic energy relative to the water is all the mechanical energy there is."""
-    return dataclasses.replace(AUVParams.preset(BLUE), buoyancy=None, cg=(0.0, 0.0, 0.0))
+    return dataclasses.replace(preset(BLUE).params, buoyancy=None, cg=(0.0, 0.0, 0.0))
 
 
 @pytest.mark.parametrize("kind", ["simplified", "mujoco"])
@@ -549,7 +550,7 @@ def test_parsers_and_options_build_what_they_say():
 
 @pytest.mark.parametrize("plant_name", ["simplified", "mujoco-4dof", "mujoco"])
 def test_make_vehicle_plant_passes_everything_on(plant_name):
-    params = dataclasses.replace(AUVParams.preset(BLUE), mass=14.0)
+    params = dataclasses.replace(preset(BLUE).params, mass=14.0)
     dist = armftc.PaperDisturbance()
     opts = PlantOptions(vehicle=BLUE, actuators="thrusters", current=(0.1, 0.0, 0.0))
     plant, vehicle = make_vehicle_plant(plant_name, params, dt=2e-3, options=opts,
@@ -573,7 +574,7 @@ def test_hold_options_are_checked_and_keep_the_capacity(vehicle):
     allocation keeps the [X, Y, Z, N] capacity of the 4-row one."""
     th = Thrusters.from_vehicle(vehicle, hold=(0.0, 0.0))
     assert th.hold == (0.0, 0.0) and th.rows == (0, 1, 2, 3, 4, 5)
-    np.testing.assert_allclose(th.capacity(), AUVParams.preset(BLUE).tau_max, rtol=1e-9)
+    np.testing.assert_allclose(th.capacity(), preset(BLUE).params.tau_max, rtol=1e-9)
     np.testing.assert_array_equal(th.packed[:5], [8, 0.1, 6, 0.0, 0.0])
     four = Thrusters.from_vehicle(vehicle)
     assert four.rows == (0, 1, 2, 5)

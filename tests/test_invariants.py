@@ -22,9 +22,9 @@ import pytest
 
 from armftc.engine import effects as E
 from armftc.model.environment import Current
-from armftc.model.params import AUVParams
 from armftc.sim.factory import PlantOptions, make_vehicle_plant
 from armftc.vehicles.vehicle import Vehicle
+from armftc.vehicles.presets import preset
 
 BLUE = "bluerov2-heavy"
 
@@ -396,7 +396,7 @@ def test_logged_wrench_is_the_wrench_applied(name):
 def _neutral():
     """The BlueROV2 neutrally buoyant with its CG at the CB: no restoring moment of its own,
     so that whatever levels it is the hold."""
-    return dataclasses.replace(AUVParams.preset(BLUE), buoyancy=None, cg=(0.0, 0.0, 0.0))
+    return dataclasses.replace(preset(BLUE).params, buoyancy=None, cg=(0.0, 0.0, 0.0))
 
 
 @pytest.mark.parametrize("axis", [0, 1], ids=["roll", "pitch"])
@@ -585,7 +585,7 @@ def test_accelerating_water_carries_a_body_at_rest_in_it(case):
     name, vehicle, centred = case
     params = None
     if centred:
-        params = dataclasses.replace(AUVParams.preset(vehicle), cg=(0.0, 0.0, 0.0))
+        params = dataclasses.replace(preset(vehicle).params, cg=(0.0, 0.0, 0.0))
     got = _carried(name, vehicle, params)
     assert got["moved"] > 0.3 and got["swing"] > 0.05, got   # the water really moves
     assert got["nu_r"] < 1e-12, got

@@ -19,6 +19,7 @@ from armftc.model.params import AUVParams
 from armftc.plants.base import Plant
 from armftc.sim.factory import PlantOptions, make_vehicle_plant
 from armftc.vehicles.vehicle import Vehicle
+from armftc.vehicles.presets import preset
 
 BLUE = "bluerov2-heavy"
 
@@ -209,8 +210,8 @@ def test_make_vehicle_plant_defaults_to_the_presets_parameters():
     the paper's default)."""
     for name in ("simplified", "mujoco"):
         plant, vehicle = make_vehicle_plant(name, vehicle=BLUE)
-        assert plant.params == AUVParams.preset(BLUE) != AUVParams()
-        assert vehicle.params == AUVParams.preset(BLUE)
+        assert plant.params == preset(BLUE).params != AUVParams()
+        assert vehicle.params == preset(BLUE).params
 
 
 @pytest.mark.parametrize("plant_name", ["mujoco", "simplified"])
@@ -237,8 +238,8 @@ def test_make_vehicle_plant_uses_the_given_model_and_its_thrusters(tmp_path, pla
     np.testing.assert_array_equal(plant.thrusters.lo, -20.1)
     # the batch engine's factory builds the same plant
     from armftc.sim.batch import _plant_factory
-    other = _plant_factory(plant_name, AUVParams.preset(BLUE), 1e-3, None, opts)(
-        AUVParams.preset(BLUE))
+    other = _plant_factory(plant_name, preset(BLUE).params, 1e-3, None, opts)(
+        preset(BLUE).params)
     np.testing.assert_array_equal(other.thrusters.hi, 25.75)
     np.testing.assert_array_equal(other.thrusters.lo, -20.1)
 
@@ -408,7 +409,7 @@ def test_a_single_actuators_force_joins_the_coupled_solve(tmp_path):
             text = text.replace('biastype="none"', 'biastype="affine" biasprm="5 0 0"')
         text = text.replace(' act="0 0 0 0 0 0 0 0"', ' act="0"')
         (tmp_path / f.name).write_text(text)
-    v = Vehicle.load(tmp_path / "bluerov2_heavy.xml", params=AUVParams.preset(BLUE))
+    v = Vehicle.load(tmp_path / "bluerov2_heavy.xml", params=preset(BLUE).params)
     assert v.model.nu == 1
     plant = MujocoPlant(vehicle=v)
     plant.step(np.zeros(4))
@@ -443,7 +444,7 @@ def test_thrusters_with_different_lags_are_rejected(tmp_path):
         if name == "bluerov2_actuators.xml":
             return text.replace('dynprm="0.1"', 'dynprm="0.5"', 1)
         return text
-    v = Vehicle.load(_models_copy(tmp_path, edit), params=AUVParams.preset(BLUE))
+    v = Vehicle.load(_models_copy(tmp_path, edit), params=preset(BLUE).params)
     with pytest.raises(ValueError, match="different time constants"):
         Thrusters.from_vehicle(v)
 
@@ -455,7 +456,7 @@ def test_a_python_disturbance_with_thrusters_alone_is_refused():
     from armftc.plants.simplified import SimplifiedPlant
     th = Thrusters.from_vehicle(Vehicle.preset(BLUE))
     for kw in (dict(thrusters=th), dict(current=Current((0.1, 0.0, 0.0)))):
-        plant = SimplifiedPlant(AUVParams.preset(BLUE), disturbance=lambda t, e, q: np.zeros(4),
+        plant = SimplifiedPlant(preset(BLUE).params, disturbance=lambda t, e, q: np.zeros(4),
                                 **kw)
         plant.reset()
         with pytest.raises(ValueError, match="a Python disturbance runs on the ideal actuator"):
@@ -467,7 +468,7 @@ def test_set_params_writes_only_the_vehicles_body():
     plant, _ = make_vehicle_plant("mujoco", vehicle=BLUE)
     before = plant.model.body_mass.copy()
     b = plant.vehicle.body_id
-    plant.set_params(dataclasses.replace(AUVParams.preset(BLUE), mass=14.0))
+    plant.set_params(dataclasses.replace(preset(BLUE).params, mass=14.0))
     assert plant.model.body_mass[b] == 14.0
     others = np.arange(plant.model.nbody) != b
     np.testing.assert_array_equal(plant.model.body_mass[others], before[others])

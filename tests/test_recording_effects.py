@@ -23,7 +23,8 @@ from armftc.viz.recording import (ACHIEVED, ALLOCATION_SCALE, CURRENT, CURRENT_A
                               SEEN_PATH, THRUST, THRUST_ARROW_SCALE, THRUSTER_ARROWS,
                               THRUSTERS, WRENCH_AXES, RerunLogger, effects_layout,
                               make_blueprint, open_recording, read_recording)
-from armftc.sim.factory import PlantOptions, helix_for, make_vehicle_plant
+from armftc.sim.factory import PlantOptions, make_vehicle_plant
+from armftc.vehicles.presets import preset
 
 pytestmark = [pytest.mark.usefixtures("strict_rerun"), pytest.mark.slow]
 
@@ -44,13 +45,13 @@ EFFECT_ENTITIES = (THRUSTER_ARROWS, ALLOCATION_SCALE, CURRENT_ARROW, SEEN_PATH,
 
 def _record(path, *, noise, options=OPTIONS, plant_name="mujoco", decimation=1,
             window=None, logger_decimation=1, chunk_rows=128):
-    params = armftc.AUVParams.preset(VEHICLE)
+    params = preset(VEHICLE).params
     plant, vehicle = make_vehicle_plant(plant_name, params, dt=DT, options=options)
     controller = make_controller("armftc", params)
     rec = open_recording(path, blueprint=make_blueprint(
         telemetry=["s"], **effects_layout(plant, noise)))
     try:
-        result = armftc.simulate(plant, controller, helix_for(VEHICLE), DURATION,
+        result = armftc.simulate(plant, controller, preset(VEHICLE).helix, DURATION,
                                  eta0=np.array([0.0, 1.0, 0.0, 0.0]), sensor_noise=noise,
                                  decimation=decimation, window=window,
                                  observers=[RerunLogger(vehicle=vehicle, chunk_rows=chunk_rows,
@@ -264,7 +265,7 @@ def _views(bp, tmp_path):
 
 
 def test_blueprint_shows_the_effects_only_when_present(tmp_path):
-    plant, _ = make_vehicle_plant("mujoco", armftc.AUVParams.preset(VEHICLE), options=OPTIONS)
+    plant, _ = make_vehicle_plant("mujoco", preset(VEHICLE).params, options=OPTIONS)
     layout = effects_layout(plant, SensorNoise())
     assert set(layout["extras"]) == {"thrust", "thrust_setpoint", "wrench",
                                      "allocation_scale", "current", "seen_eta"}
@@ -287,7 +288,7 @@ def test_blueprint_shows_the_effects_only_when_present(tmp_path):
     for a in "XYZN":
         assert f"{ACHIEVED}/{a}" in colors
     # only a current: only its view
-    plant2, _ = make_vehicle_plant("mujoco", armftc.AUVParams.preset(VEHICLE),
+    plant2, _ = make_vehicle_plant("mujoco", preset(VEHICLE).params,
                                    options=PlantOptions(vehicle=VEHICLE, current=(0, 0.1, 0)))
     views, _ = _views(make_blueprint(telemetry=["s"], **effects_layout(plant2)), tmp_path)
     assert views == base | {("TimeSeries", CURRENT)}

@@ -15,6 +15,7 @@ import armftc
 from armftc.vehicles.assets import MODELS_DIR, model_path
 from armftc.model.params import AUVParams
 from armftc.plants.mujoco import MujocoPlant
+from armftc.vehicles.presets import VEHICLES
 from armftc.vehicles.vehicle import Vehicle
 
 
@@ -201,3 +202,29 @@ def test_bare_model_names_resolve_inside_the_package_only(tmp_path, monkeypatch)
         model_path("hull.xml")     # bare: looked for in the package, not here
     with pytest.raises(ValueError, match="not found"):
         model_path("sub")          # a folder is not a model file
+
+
+def test_every_preset_is_one_consistent_entry():
+    """A preset's parameters reach both of its models, its hold gains exist exactly where its
+    6-DOF model has thrusters to hold with, and a hold asked of a vehicle without gains is
+    refused rather than silently dropped."""
+    from armftc.campaign.spec import CampaignSpec
+    from armftc.model.disturbances import make_disturbance
+
+    for name, vp in VEHICLES.items():
+        for dof, layout in ((6, "free"), (4, "slides+yaw")):
+            v = Vehicle.preset(name, dof=dof)
+            assert v.params is vp.params and v.layout == layout
+            assert v.path == model_path(vp.models[dof])
+        assert (vp.hold is not None) == (Vehicle.preset(name).model.nu > 0)
+        make_disturbance(vp.disturbance)
+        spec = CampaignSpec(name="t", draws=1, duration=1.0,
+                            grid={"vehicle": [name], "actuators": ["thrusters"],
+                                  "roll_pitch_hold": [True]})
+        factors = spec.run(0).factors
+        if vp.hold is None:
+            with pytest.raises(ValueError, match="no hold gains"):
+                spec.plant_options(factors)
+        else:
+            assert spec.plant_options(factors).hold == vp.hold
+    assert VEHICLES["paper"].params == AUVParams()

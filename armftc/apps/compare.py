@@ -6,7 +6,7 @@
     armftc-compare --vehicles bluerov2-heavy --actuators ideal thrusters \
                    --currents 0,0,0 0.2,0,0 --roll-pitch-hold
 
-Runs each vehicle's helix (armftc.sim.factory.HELICES; the paper's with its disturbance unless
+Runs each vehicle's helix (armftc.vehicles.presets; the paper's with its disturbance unless
 --disturbance none) for each (vehicle, actuators, current, plant, controller), in parallel
 processes, and prints one metrics row per run, with the largest roll and pitch on the 6-DOF
 plant. The simulations are deterministic: the same arguments give the same numbers (wall
@@ -25,7 +25,7 @@ import sys
 from pathlib import Path
 
 from armftc.apps.cli import positive_float, positive_int, run_main
-from armftc.model.params import PRESETS
+from armftc.vehicles.presets import PRESETS, preset
 from armftc.controllers import CONTROLLERS
 from armftc.plants import PLANTS
 from armftc.vehicles import ACTUATORS
@@ -49,7 +49,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="ocean currents to compare, world frame, m/s (default: still)")
     parser.add_argument("--roll-pitch-hold", action="store_true",
                         help="with thrusters: hold roll and pitch level (PD, "
-                             "armftc.sim.factory.DEFAULT_HOLD)")
+                             "the vehicle preset's gains)")
     parser.add_argument("--jobs", type=positive_int, default=min(4, os.cpu_count() or 1))
     parser.add_argument("--json", type=Path, default=None, help="write all metrics here")
     parser.add_argument("--markdown", action="store_true",
@@ -76,8 +76,7 @@ def main(argv: list[str] | None = None) -> int:
                          "thrusters")
     currents = [[0.0, 0.0, 0.0]] if args.currents is None else \
         [list(parse_current(c, "--currents")) for c in args.currents]
-    disturbances = {v: args.disturbance or ("paper" if v == "paper" else "none")
-                    for v in args.vehicles}
+    disturbances = {v: args.disturbance or preset(v).disturbance for v in args.vehicles}
     compile_notice()
     rows = []
     for vehicle in args.vehicles:

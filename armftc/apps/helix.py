@@ -20,14 +20,29 @@ import sys
 from pathlib import Path
 from types import SimpleNamespace
 
-from armftc.model.params import PRESETS
 from armftc.plants import PLANTS
-from armftc.sim.factory import DEFAULT_HOLD
 from armftc.vehicles import ACTUATORS
+from armftc.vehicles.presets import BLUEROV2_HEAVY, PRESETS, preset
 from armftc.outputs import close_recording
 from armftc.apps.cli import nonnegative_float, nonnegative_int, positive_float, positive_int, \
     prog_name, run_main
 
+
+
+#: ``--roll-pitch-hold`` given without gains: the preset's
+_PRESET_HOLD = "preset"
+
+
+def _hold(value, vp):
+    """The hold gains of ``--roll-pitch-hold``: None (off), the preset's, or KP,KD."""
+    if value is None:
+        return None
+    if value == _PRESET_HOLD:
+        if vp.hold is None:
+            raise ValueError(f"--roll-pitch-hold: vehicle {vp.name!r} has no hold gains (it "
+                             "has no thrusters); give KP,KD")
+        return vp.hold
+    return _pair("--roll-pitch-hold", value)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -48,11 +63,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--actuators", default="ideal", choices=ACTUATORS,
                         help="ideal: the per-axis clip of [X, Y, Z, N]; thrusters: the MJCF's "
                              "thrusters (allocation, lag, limits; bluerov2-heavy)")
-    parser.add_argument("--roll-pitch-hold", nargs="?", const=",".join(map(str, DEFAULT_HOLD)),
-                        default=None, metavar="KP,KD",
+    parser.add_argument("--roll-pitch-hold", nargs="?", const=_PRESET_HOLD, default=None,
+                        metavar="KP,KD",
                         help="hold roll and pitch level with a PD through the thrusters "
-                             f"(default gains {DEFAULT_HOLD[0]:g},{DEFAULT_HOLD[1]:g}; off "
-                             "unless given)")
+                             "(without KP,KD: the vehicle preset's gains, "
+                             f"{BLUEROV2_HEAVY.hold[0]:g},{BLUEROV2_HEAVY.hold[1]:g} for "
+                             f"{BLUEROV2_HEAVY.name}; off unless given)")
     parser.add_argument("--current", default=None, metavar="VX,VY,VZ",
                         help="ocean current, world frame, m/s (default: still water)")
     parser.add_argument("--current-variation", default=None, metavar="TAU,SIGMA",
@@ -152,17 +168,15 @@ def _main(argv: list[str] | None) -> int:
 
     import armftc
     from armftc.controllers import make_controller, parse_gains
-    from armftc.sim.metrics import format_table
-    from armftc.sim.outcome import classify
     from armftc.sim.runner import controller_telemetry
-    from armftc.vehicles.vehicle import Vehicle
 
     from armftc.model.environment import parse_current, parse_sensor_noise
-    from armftc.sim.factory import PlantOptions, helix_for, make_vehicle_plant
+    from armftc.sim.factory import PlantOptions, make_vehicle_plant
 
-    params = armftc.AUVParams.preset(args.vehicle)
+    vp = preset(args.vehicle)
+    params = vp.params
     if args.disturbance is None:
-        args.disturbance = "paper" if args.vehicle == "paper" else "none"
+        args.disturbance = vp.disturbance
     cur_tau, cur_sigma = None, 0.0
     if args.current_variation is not None:
         cur_tau, cur_sigma = _pair("--current-variation", args.current_variation)
@@ -171,8 +185,7 @@ def _main(argv: list[str] | None) -> int:
                              f"got {args.current_variation!r}")
     options = PlantOptions(
         vehicle=args.vehicle, model=_model_arg(args.model), actuators=args.actuators,
-        hold=None if args.roll_pitch_hold is None else _pair("--roll-pitch-hold",
-                                                             args.roll_pitch_hold),
+        hold=_hold(args.roll_pitch_hold, vp),
         current=None if args.current is None else parse_current(args.current),
         current_tau=cur_tau, current_sigma=cur_sigma, seed=args.seed)
     noise = None if args.sensor_noise is None else \
@@ -180,7 +193,7 @@ def _main(argv: list[str] | None) -> int:
     # One vehicle, for the plant, the recording's hull and the frames.
     plant, vehicle = make_vehicle_plant(args.plant, params, dt=args.dt, options=options)
     controller = make_controller(args.controller, params, gains=parse_gains(args.gain))
-    reference = helix_for(args.vehicle)
+    reference = vp.helix
     disturbance = armftc.make_disturbance(args.disturbance)
     eta0 = np.array([0.0, 1.0, 0.0, 0.0])  # the paper's initial pose
     if args.initial_noise > 0:
@@ -191,7 +204,6 @@ def _main(argv: list[str] | None) -> int:
 
     import rerun as rr
 
-    from armftc.sim.progress import Progress
     from armftc.viz.recording import RerunLogger, effects_layout, make_blueprint
     from armftc.viz.rendering import FrameRenderer
 

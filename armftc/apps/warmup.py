@@ -77,12 +77,13 @@ def warm_up(verbose: bool = True) -> float:
     import armftc
     from armftc.controllers import make_controller
     from armftc.sim.factory import PlantOptions, make_vehicle_plant
+    from armftc.vehicles.presets import preset
 
     t0 = time.perf_counter()
     cases = [(plant, law, engine) for plant in ("simplified", "mujoco-4dof", "mujoco")
              for law in ("armftc", "rise") for engine in ("auto", "python")]
     for vehicle, actuators in (("paper", "ideal"), ("bluerov2-heavy", "thrusters")):
-        params = armftc.AUVParams.preset(vehicle)
+        params = preset(vehicle).params
         for plant_name, law, engine in cases:
             t = time.perf_counter()
             plant, _ = make_vehicle_plant(plant_name, params, dt=1e-3, options=PlantOptions(

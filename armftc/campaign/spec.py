@@ -216,7 +216,8 @@ class CampaignSpec:
     def nominal(self, factors: dict) -> AUVParams:
         """The nominal vehicle of a grid point: the vehicle preset's AUVParams with its
         params.* and bg factors."""
-        base_params = AUVParams.preset(factors.get("vehicle", "paper"))
+        from armftc.vehicles.presets import preset
+        base_params = preset(factors.get("vehicle", "paper")).params
         changes: dict = {}
         for key, value in factors.items():
             m = _PARAM.match(key)
@@ -239,19 +240,24 @@ class CampaignSpec:
             raise ValueError(f"campaign spec: grid: {msg}") from None
 
     def reference(self, factors: dict) -> Helix:
-        """The vehicle's helix (armftc.sim.factory.HELICES) with the helix.* factors."""
-        from armftc.sim.factory import helix_for
+        """The vehicle preset's helix with the helix.* factors."""
+        from armftc.vehicles.presets import preset
         kw = {m.group(1): v for k, v in factors.items() if (m := _HELIX.match(k))}
-        return dataclasses.replace(helix_for(factors.get("vehicle", "paper")), **kw)
+        return dataclasses.replace(preset(factors.get("vehicle", "paper")).helix, **kw)
 
     def plant_options(self, factors: dict):
         """The :class:`armftc.sim.factory.PlantOptions` of a grid point (a campaign's current
         is constant)."""
-        from armftc.sim.factory import DEFAULT_HOLD, PlantOptions
+        from armftc.sim.factory import PlantOptions
+        from armftc.vehicles.presets import preset
         cur = factors.get("current")
-        return PlantOptions(vehicle=factors.get("vehicle", "paper"),
+        vp = preset(factors.get("vehicle", "paper"))
+        if factors.get("roll_pitch_hold") and vp.hold is None:
+            raise ValueError(f"campaign spec: roll_pitch_hold: vehicle {vp.name!r} has no hold "
+                             "gains (it has no thrusters)")
+        return PlantOptions(vehicle=vp.name,
                             actuators=factors.get("actuators", "ideal"),
-                            hold=DEFAULT_HOLD if factors.get("roll_pitch_hold") else None,
+                            hold=vp.hold if factors.get("roll_pitch_hold") else None,
                             current=None if cur is None or not any(cur) else
                             tuple(float(v) for v in cur))
 
@@ -282,7 +288,7 @@ def _check_factor(key: str, values: list) -> None:
     elif key == "disturbance":
         one_of("disturbance", tuple(_DISTURBANCES))
     elif key == "vehicle":
-        from armftc.model.params import PRESETS
+        from armftc.vehicles.presets import PRESETS
         one_of("vehicle", PRESETS)
     elif key == "actuators":
         from armftc.sim.factory import ACTUATORS

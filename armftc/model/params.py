@@ -15,24 +15,7 @@ import math
 
 import numpy as np
 
-__all__ = ["AUVParams", "DOF4", "PRESETS"]
-
-#: Names of the vehicle presets (:meth:`AUVParams.preset`, ``--vehicle``).
-PRESETS = ("paper", "bluerov2-heavy")
-
-# BlueROV2 Heavy, von Benzon, Fossen, Galeazzi et al., "An Open-Source Benchmark Simulator:
-# Control of a BlueROV2 Underwater Robot", J. Mar. Sci. Eng. 10(12):1898, 2022, Table A1, as
-# transcribed in the simulator's public MATLAB code (BlueROV2 Heavy configuration file):
-# rho = 1000 kg/m^3, m = 13.5 kg, V = 0.0134 m^3, I = (0.26, 0.23, 0.37) kg m^2, the CB 0.01 m
-# above the CG, added mass and drag as below. Their g = 9.82 m/s^2; armftc keeps 9.81 for
-# every vehicle, so B = rho g V = 131.45 N against W = 132.44 N: 0.99 N heavy in water.
-BLUEROV2_WATER_DENSITY = 1000.0           # kg/m^3
-BLUEROV2_VOLUME = 0.0134                  # m^3, displaced volume
-# T200 thrusters at 16 V (Blue Robotics, T200 technical details): 5.25 kgf forward, 4.1 kgf
-# reverse; the thrust limits of models/bluerov2_actuators.xml.
-T200_FORWARD = 51.5                       # N
-T200_REVERSE = 40.2                       # N
-
+__all__ = ["AUVParams", "DOF4"]
 
 #: Indices of surge, sway, heave and yaw inside a 6-DOF vector.
 DOF4 = (0, 1, 2, 5)
@@ -167,37 +150,6 @@ class AUVParams:
     def d4_quadratic(self) -> np.ndarray:
         """Quadratic damping of surge, sway, heave, yaw."""
         return np.array([self.quadratic_damping[i] for i in DOF4])
-
-    # ----------------------------------------------------------------- presets
-    @classmethod
-    def preset(cls, name: str) -> "AUVParams":
-        """The parameters of a named vehicle (:data:`PRESETS`):
-
-        * ``"paper"``: Wu (2022) Table 1 plus the project's 6-DOF defaults (``AUVParams()``);
-        * ``"bluerov2-heavy"``: the BlueROV2 Heavy of von Benzon et al. (2022), Table A1
-          (module comment). Its ``tau_max`` is what the eight T200 thrusters of
-          ``models/bluerov2_heavy.xml`` deliver along each of X, Y, Z and N alone, in both
-          directions (the 45 degree horizontal four: X = Y = sqrt(2) (F + R), N =
-          sqrt(2) (F + R) (0.156 + 0.111); the vertical four: Z = 2 (F + R), F and R the
-          forward and reverse thrust), so that the ideal actuator clips where the thrusters
-          would (tests/test_bluerov2.py checks it against the model's allocation).
-        """
-        if name == "paper":
-            return cls()
-        if name == "bluerov2-heavy":
-            g = 9.81
-            fr = T200_FORWARD + T200_REVERSE
-            c = math.sqrt(2.0)
-            return cls(
-                mass=13.5, inertia=(0.26, 0.23, 0.37),
-                added_mass=(6.36, 7.12, 18.68, 0.189, 0.135, 0.222),
-                linear_damping=(13.7, 0.0, 33.0, 0.0, 0.8, 0.0),
-                quadratic_damping=(141.0, 217.0, 190.0, 1.19, 0.47, 1.5),
-                cg=(0.0, 0.0, -0.01),
-                buoyancy=BLUEROV2_WATER_DENSITY * g * BLUEROV2_VOLUME,
-                tau_max=(c * fr, c * fr, 2.0 * fr, c * fr * (0.156 + 0.111)),
-                gravity=g)
-        raise ValueError(f"unknown vehicle {name!r}; expected one of {', '.join(PRESETS)}")
 
     @property
     def tau_max_array(self) -> np.ndarray:

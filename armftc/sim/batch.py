@@ -153,7 +153,8 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
             raise ValueError(f"runs[{i}]: expected a BatchRun, got {type(r).__name__}")
     threads = min(_check_threads(threads), len(runs))
     if params is None:
-        base = AUVParams.preset(getattr(options, "vehicle", "paper"))
+        from armftc.vehicles.presets import preset
+        base = preset(getattr(options, "vehicle", "paper")).params
     else:
         base = params
     if not isinstance(base, AUVParams):

@@ -3,40 +3,18 @@ built the same way by ``helix.py``, ``compare.py``, campaigns and batches.
 
     plant, vehicle = make_vehicle_plant("mujoco", vehicle="bluerov2-heavy",
                                         actuators="thrusters", current=(0.2, 0.0, 0.0))
-    reference = helix_for("bluerov2-heavy")
+    reference = preset("bluerov2-heavy").helix
 """
 
 from __future__ import annotations
 
 import dataclasses
 
-from armftc.model.params import PRESETS, AUVParams
-from armftc.model.references import Helix
+from armftc.model.params import AUVParams
 from armftc.vehicles import ACTUATORS
+from armftc.vehicles.presets import preset
 
-__all__ = ["PlantOptions", "plant_builder", "make_vehicle_plant", "helix_for", "HELICES", "DEFAULT_HOLD",
-           "ACTUATORS"]
-
-
-#: The helix each vehicle flies by default. The paper's: 2 m radius at 0.5 rad/s (1 m/s),
-#: climbing 0.1 m/s, yawing 0.5 rad/s. The BlueROV2 Heavy's: the same shape at half the
-#: rates (0.5 m/s along the path, 0.05 m/s climb, 0.25 rad/s yaw): its quadratic drag
-#: (141 and 217 N s^2/m^2 in surge and sway) would need 141 N at the paper's 1 m/s, more
-#: than the 130 N its thrusters give along X; at 0.5 m/s, with 0.2 m/s of current on top,
-#: the drag stays within about 110 N.
-HELICES = {"paper": Helix(), "bluerov2-heavy": Helix(radius=2.0, omega=0.25, climb_rate=0.05,
-                                                     yaw_rate=0.25)}
-
-#: Roll and pitch hold gains (kp N m/rad, kd N m s/rad) of ``--roll-pitch-hold`` without a
-#: value: for the BlueROV2 Heavy (roll inertia with added mass 0.45 kg m^2) a natural
-#: frequency of about 6.7 rad/s, damping ratio 0.8.
-DEFAULT_HOLD = (20.0, 5.0)
-
-
-def helix_for(vehicle: str) -> Helix:
-    if vehicle not in HELICES:
-        raise ValueError(f"unknown vehicle {vehicle!r}; expected one of {', '.join(PRESETS)}")
-    return HELICES[vehicle]
+__all__ = ["PlantOptions", "plant_builder", "make_vehicle_plant", "ACTUATORS"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -56,9 +34,7 @@ class PlantOptions:
     seed: int = 0
 
     def __post_init__(self):
-        if self.vehicle not in PRESETS:
-            raise ValueError(f"unknown vehicle {self.vehicle!r}; expected one of "
-                             f"{', '.join(PRESETS)}")
+        preset(self.vehicle)                # ValueError naming the presets
         if self.actuators not in ACTUATORS:
             raise ValueError(f"unknown actuators {self.actuators!r}; expected one of "
                              f"{', '.join(ACTUATORS)}")
@@ -101,7 +77,7 @@ def plant_builder(plant: str, params: AUVParams | None = None, *, dt: float = 1e
     ``p`` with ``set_params`` (what a batch does), instead of one plant per call.
     """
     from armftc.plants import PLANTS, make_plant
-    from armftc.vehicles.vehicle import VEHICLE_MODELS, Vehicle
+    from armftc.vehicles.vehicle import Vehicle
 
     opts = PlantOptions() if options is None else options
     if not isinstance(opts, PlantOptions):
@@ -109,9 +85,9 @@ def plant_builder(plant: str, params: AUVParams | None = None, *, dt: float = 1e
                          f"{type(opts).__name__}")
     if plant not in PLANTS:
         raise ValueError(f"unknown plant {plant!r}; expected one of {', '.join(PLANTS)}")
-    params = AUVParams.preset(opts.vehicle) if params is None else params
+    params = preset(opts.vehicle).params if params is None else params
     dof = 4 if plant == "mujoco-4dof" else 6
-    model = VEHICLE_MODELS[opts.vehicle][dof] if opts.model is None else opts.model
+    model = preset(opts.vehicle).models[dof] if opts.model is None else opts.model
     vehicle = Vehicle.load(model, params=params, dof=dof)
     thrusters, current = opts.thrusters(vehicle), opts.current_model()
     if plant == "simplified":

@@ -29,17 +29,12 @@ import numpy as np
 
 from armftc.vehicles.assets import model_path
 from armftc.model.params import AUVParams
+from armftc.vehicles.presets import PAPER, preset
 
-__all__ = ["Vehicle", "DEFAULT_MODELS", "BODY", "write_params", "VEHICLE_MODELS"]
+__all__ = ["Vehicle", "DEFAULT_MODELS", "BODY", "write_params"]
 
-#: Model file of each plant ``dof`` (inside the package's ``models/``).
-DEFAULT_MODELS = {6: "auv.xml", 4: "auv_4dof.xml"}
-
-#: The models of each vehicle preset (:data:`armftc.model.params.PRESETS`), per plant ``dof``.
-VEHICLE_MODELS = {
-    "paper": DEFAULT_MODELS,
-    "bluerov2-heavy": {6: "bluerov2_heavy.xml", 4: "bluerov2_heavy_4dof.xml"},
-}
+#: Model file of each plant ``dof`` (inside the package's ``models/``): the paper vehicle's.
+DEFAULT_MODELS = PAPER.models
 
 #: Name of the vehicle's body in the MJCF.
 BODY = "auv"
@@ -134,14 +129,13 @@ class Vehicle:
     @classmethod
     def preset(cls, name: str, *, dof: int = 6, params: AUVParams | None = None) -> "Vehicle":
         """A named vehicle (``"paper"``, ``"bluerov2-heavy"``): its MJCF for ``dof`` and
-        :meth:`AUVParams.preset` (or ``params``, e.g. a drawn variation of it)."""
-        if name not in VEHICLE_MODELS:
-            raise ValueError(f"unknown vehicle {name!r}; expected one of "
-                             f"{', '.join(VEHICLE_MODELS)}")
+        the preset's parameters (:mod:`armftc.vehicles.presets`; or ``params``, e.g. a drawn
+        variation of them)."""
+        vp = preset(name)
         if dof not in DEFAULT_MODELS:
             raise ValueError(f"dof: expected 6 (free body) or 4 (slides + yaw hinge), got {dof!r}")
-        params = AUVParams.preset(name) if params is None else params
-        return cls.load(VEHICLE_MODELS[name][dof], params=params, dof=dof)
+        params = vp.params if params is None else params
+        return cls.load(vp.models[dof], params=params, dof=dof)
 
     # ------------------------------------------------------------------ structure
     @functools.cached_property
