@@ -95,3 +95,14 @@ ThrusterArrays = namedtuple("ThrusterArrays", "tp B6 Ba lo hi normals offsets wo
 #: achieved wrench (6,), the applied [X, Y, Z, N] (4,) and scratch ``aux``
 #: (armftc.engine.effects AUX_*)
 Effects = namedtuple("Effects", "cur rng th_on th ctrl act ach tau_a aux")
+#: the MuJoCo plant's workspace (armftc.engine.mujoco_step.mj_workspace), views of one
+#: buffer: jacp, jacr, jacp_dot, jacr_dot (3, nv); T (6, nv): nu = T qvel; mass, matrix
+#: (nv, nv); vecs (5, nv): rows VEC_*; six (6, 6): rows SIX_*; small (8,): the world
+#: velocity (3), the continuous yaw (SMALL_YAW), scratch; extra (4, 6): the velocity relative
+#: to the water, the current's body-frame rate, the world force and torque at the centre of
+#: mass handed to xfrc_applied
+MjWorkspace = namedtuple("MjWorkspace", "jacp jacr jacp_dot jacr_dot T mass matrix vecs six "
+                                        "small extra")
+VEC_QFRC_OTHER, VEC_RHS, VEC_QACC, VEC_QFRC, VEC_TMP = 0, 1, 2, 3, 4
+SIX_B, SIX_FORCE, SIX_WRENCH, SIX_TMP, SIX_NU_DOT, SIX_NU6 = 0, 1, 2, 3, 4, 5
+SMALL_YAW = 3

@@ -10,6 +10,7 @@ import numpy as np
 
 from armftc.engine._base import (_TWO_PI, _jit, mj_fullM, mj_fwdActuation, mj_jac, mj_jacDot,
                                  mj_step1, mj_step2, mju_cholFactor, mju_cholSolve)
+from armftc.engine.layout import MjWorkspace
 from armftc.engine.signals import world_to_body
 
 # ----------------------------------------------------------------------------- hydrodynamics
@@ -89,8 +90,9 @@ def coupled_solve(nv, a, mass, T, b, w, qfrc_other, matrix, wtmp, rhs, qacc, nu_
 
 # ----------------------------------------------------------------------------- MuJoCo plant
 def mj_workspace(nv: int) -> tuple[np.ndarray, ...]:
-    """The MuJoCo plant's workspace for ``nv`` generalized velocities: a tuple of arrays
-    (views of one buffer, zeroed) that the kernels take as ``wsv``:
+    """The MuJoCo plant's workspace for ``nv`` generalized velocities: an
+    :data:`~armftc.engine.layout.MjWorkspace` of arrays (views of one buffer, zeroed) that
+    the kernels take as ``wsv``:
 
     jacp, jacr, jacp_dot, jacr_dot (3, nv); T (6, nv); mass, matrix (nv, nv); vecs (5, nv)
     = qfrc_other, rhs, qacc, qfrc, tmp; six (6, 6) = b, force, wrench, tmp, nu_dot, nu6;
@@ -106,7 +108,7 @@ def mj_workspace(nv: int) -> tuple[np.ndarray, ...]:
         n = int(np.prod(sh))
         out.append(buf[o:o + n].reshape(sh))
         o += n
-    return tuple(out)
+    return MjWorkspace(*out)
 
 
 @_jit

@@ -36,6 +36,7 @@ import numpy as np
 
 from armftc.errors import SimulationDivergedError
 from armftc.engine import effects, kernels
+from armftc.engine.layout import SMALL_YAW, VEC_QACC
 from armftc.model.hydrodynamics import Hydrodynamics
 from armftc.model.params import DOF4, AUVParams
 from armftc.plants.base import Plant
@@ -197,10 +198,10 @@ class MujocoPlant(Plant):
 
     @property
     def _T(self) -> np.ndarray:
-        return self._wsv[4]
+        return self._wsv.T
 
     def _set_yaw(self, psi: float) -> None:
-        self._wsv[9][3] = psi                     # the workspace's continuous yaw
+        self._wsv.small[SMALL_YAW] = psi          # the workspace's continuous yaw
 
     def prepare(self) -> None:
         """``mj_step1`` at the current state and the read-outs of it (T, the body velocity,
@@ -250,7 +251,7 @@ class MujocoPlant(Plant):
     @property
     def qacc_solved(self) -> np.ndarray:
         """(nv,) generalized acceleration from the coupled solve of the last step."""
-        return self._wsv[7][2].copy()
+        return self._wsv.vecs[VEC_QACC].copy()
 
     @property
     def nu6(self) -> np.ndarray:
