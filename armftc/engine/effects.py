@@ -23,9 +23,10 @@ from armftc.engine._base import _jit
 
 _M32 = 0xFFFFFFFF
 
-CUR_SIZE = 16
-CUR_V, CUR_VDOT, CUR_MEAN, CUR_TAU, CUR_SIGMA, CUR_NEXT = 0, 3, 6, 9, 10, 11
-SN_SIZE = 16
+# the packed arrays' offsets (their meaning is in armftc.engine.layout)
+from armftc.engine.layout import (AUX_SCALE, AUX_SIZE, CUR_MEAN, CUR_NEXT,  # noqa: F401,E402
+                                  CUR_SIGMA, CUR_SIZE, CUR_TAU, CUR_V, CUR_VDOT, SN_SIZE,
+                                  TP_KD, TP_KP, TP_N, TP_ROWS, TP_SIZE, TP_TAU)
 
 
 def seed_state(seed: int) -> np.ndarray:
@@ -122,10 +123,6 @@ def sense(sn, rng, eta, eta_dot, nu4, s_eta, s_eta_dot, s_nu4):
 
 
 # ----------------------------------------------------------------------------- thrusters
-#: thruster parameters ``tp``: count, time constant (s), allocation rows (4 or 6), roll and
-#: pitch hold gains kp (N m/rad) and kd (N m s/rad)
-TP_N, TP_TAU, TP_ROWS, TP_KP, TP_KD = 0, 1, 2, 3, 4
-TP_SIZE = 8
 
 
 @_jit
@@ -178,9 +175,6 @@ __all__ = ["seed_state", "rng_next32", "rng_uniform", "rng_normal", "current_beg
 
 
 # ----------------------------------------------------------------------------- plant steps
-#: ``aux`` (AUX_SIZE,) of the full steps: the last saturation scale, scratch
-AUX_SIZE = 16
-AUX_SCALE = 0
 
 
 @_jit

@@ -8,14 +8,11 @@ import math
 from armftc.engine._base import _jit
 from armftc.engine.signals import world_to_body
 
+# the gains' and states' sizes and offsets (their layout is in armftc.engine.layout)
+from armftc.engine.layout import (ARMFTC_GAINS, ARMFTC_STATE, ARMFTC_Z,  # noqa: F401,E402
+                                  RISE_GAINS, RISE_STATE)
+
 # ----------------------------------------------------------------------------- ARM-FTC
-# gains g: alpha beta K1(4) K2(4) Fn(4) g1(2) g1_exp g2(2) g2_exp mu psi_gain sigma(4)
-#          phi_max phi_min eps delta e_min s_min freeze adaptive   -> 36 values
-# state cs: integral(4) phi_hat(32) phi_hat_dot(32) e_prev(4) s(4) tau_world(4) has_prev
-#           t_prev has_t (83), then scratch: Z (4 x 32 = 128), work (16)  -> 227 values
-ARMFTC_GAINS = 36
-ARMFTC_STATE = 227
-ARMFTC_Z = 83
 
 
 @_jit
@@ -159,11 +156,6 @@ def armftc_law(t, eta, eta_dot, q, ref_eta, ref_eta_dot, ref_eta_ddot, tau_max, 
 
 
 # ----------------------------------------------------------------------------- RISE
-# gains: a1 a2 ks b feedforward m4(4)                               -> 9 values
-# state: integral(4) e2_0(4) integrand_prev(4) s(4) tau_world(4) has_e2_0 has_prev t_prev
-#        has_t (24), then scratch: work (12)                         -> 36 values
-RISE_GAINS = 9
-RISE_STATE = 36
 
 
 @_jit

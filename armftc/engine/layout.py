@@ -106,3 +106,37 @@ MjWorkspace = namedtuple("MjWorkspace", "jacp jacr jacp_dot jacr_dot T mass matr
 VEC_QFRC_OTHER, VEC_RHS, VEC_QACC, VEC_QFRC, VEC_TMP = 0, 1, 2, 3, 4
 SIX_B, SIX_FORCE, SIX_WRENCH, SIX_TMP, SIX_NU_DOT, SIX_NU6 = 0, 1, 2, 3, 4, 5
 SMALL_YAW = 3
+
+# ----------------------------------------------------------------------------- effects
+#: the current ``cur`` (CUR_SIZE,): world velocity (3) and rate (3) now, the Gauss-Markov
+#: mean (3), time constant (s; 0: constant), standard deviation (m/s), the next sample (3)
+CUR_SIZE = 16
+CUR_V, CUR_VDOT, CUR_MEAN, CUR_TAU, CUR_SIGMA, CUR_NEXT = 0, 3, 6, 9, 10, 11
+#: sensor noise ``sn`` (SN_SIZE,) (armftc.model.environment.SensorNoise.packed)
+SN_SIZE = 16
+#: thruster parameters ``tp`` (TP_SIZE,): count, time constant (s), allocation rows (4 or
+#: 6), roll and pitch hold gains kp (N m/rad) and kd (N m s/rad)
+TP_N, TP_TAU, TP_ROWS, TP_KP, TP_KD = 0, 1, 2, 3, 4
+TP_SIZE = 8
+#: ``aux`` (AUX_SIZE,) of the full plant steps: the last saturation scale, scratch
+AUX_SIZE = 16
+AUX_SCALE = 0
+#: ``env`` (ENV_SIZE,) of mj_plant_step: the current's world velocity (3) and rate (3) over
+#: the step, where the wrench goes (0: qfrc_applied, 1: xfrc_applied), whether the model has
+#: actuators
+ENV_SIZE = 8
+ENV_XFRC, ENV_ACTUATED = 6, 7
+
+# ----------------------------------------------------------------------------- laws
+# ARM-FTC gains g: alpha beta K1(4) K2(4) Fn(4) g1(2) g1_exp g2(2) g2_exp mu psi_gain
+#          sigma(4) phi_max phi_min eps delta e_min s_min freeze adaptive   -> 36 values
+# state cs: integral(4) phi_hat(32) phi_hat_dot(32) e_prev(4) s(4) tau_world(4) has_prev
+#           t_prev has_t (83), then scratch: Z (4 x 32 = 128), work (16)  -> 227 values
+ARMFTC_GAINS = 36
+ARMFTC_STATE = 227
+ARMFTC_Z = 83
+# RISE gains: a1 a2 ks b feedforward m4(4)                          -> 9 values
+# state: integral(4) e2_0(4) integrand_prev(4) s(4) tau_world(4) has_e2_0 has_prev t_prev
+#        has_t (24), then scratch: work (12)                         -> 36 values
+RISE_GAINS = 9
+RISE_STATE = 36

@@ -166,10 +166,7 @@ def mj_prepare(ma, da, body, qvel, xpos, xmat, nv, wsv):
     mj_read_state(body, qvel, xmat, nv, wsv)
 
 
-#: env (8,) of mj_plant_step: the current's world velocity (3) and rate (3) over the step,
-#: where the wrench goes (0: qfrc_applied, 1: xfrc_applied), whether the model has actuators
-ENV_SIZE = 8
-ENV_XFRC, ENV_ACTUATED = 6, 7
+from armftc.engine.layout import ENV_ACTUATED, ENV_SIZE, ENV_XFRC  # noqa: F401,E402
 
 
 @_jit
