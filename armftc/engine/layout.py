@@ -107,6 +107,11 @@ VEC_QFRC_OTHER, VEC_RHS, VEC_QACC, VEC_QFRC, VEC_TMP = 0, 1, 2, 3, 4
 SIX_B, SIX_FORCE, SIX_WRENCH, SIX_TMP, SIX_NU_DOT, SIX_NU6 = 0, 1, 2, 3, 4, 5
 SMALL_YAW = 3
 
+# ----------------------------------------------------------------------------- vehicle
+#: the hydrodynamic parameters ``hp`` (HP_SIZE,) (armftc.model.hydrodynamics.hydro_params):
+#: added mass (6), linear drag (6), quadratic drag (6), buoyancy B (N), displaced mass B / g
+HP_ADDED_MASS, HP_LINEAR, HP_QUADRATIC, HP_B, HP_B_OVER_G, HP_SIZE = 0, 6, 12, 18, 19, 20
+
 # ----------------------------------------------------------------------------- effects
 #: the current ``cur`` (CUR_SIZE,): world velocity (3) and rate (3) now, the Gauss-Markov
 #: mean (3), time constant (s; 0: constant), standard deviation (m/s), the next sample (3)

@@ -10,7 +10,8 @@ import numpy as np
 
 from armftc.engine._base import (_TWO_PI, _jit, mj_fullM, mj_fwdActuation, mj_jac, mj_jacDot,
                                  mj_step1, mj_step2, mju_cholFactor, mju_cholSolve)
-from armftc.engine.layout import MjWorkspace
+from armftc.engine.layout import (HP_ADDED_MASS, HP_B, HP_B_OVER_G, HP_LINEAR, HP_QUADRATIC,
+                                  MjWorkspace)
 from armftc.engine.signals import world_to_body
 
 # ----------------------------------------------------------------------------- hydrodynamics
@@ -31,7 +32,7 @@ def added_mass_coriolis(a, nu, out):
 @_jit
 def drag(hp, nu, i):
     """(D + d |nu|) nu of axis i: linear plus quadratic diagonal drag."""
-    return (abs(nu[i]) * hp[12 + i] + hp[6 + i]) * nu[i]
+    return (abs(nu[i]) * hp[HP_QUADRATIC + i] + hp[HP_LINEAR + i]) * nu[i]
 
 
 @_jit
@@ -43,8 +44,8 @@ def damping(hp, nu, out):
 @_jit
 def nonacc_wrench(hp, nu, up, force, out):
     """w_nonacc = force - C_A(nu) nu - D nu - d(nu) + B up (Hydrodynamics.nonacc_wrench)."""
-    b = hp[18]
-    added_mass_coriolis(hp[0:6], nu, out)
+    b = hp[HP_B]
+    added_mass_coriolis(hp[HP_ADDED_MASS:HP_ADDED_MASS + 6], nu, out)
     for i in range(6):
         out[i] = force[i] - (out[i] + drag(hp, nu, i))
     out[0] += b * up[0]
@@ -238,7 +239,7 @@ def mj_plant_step(mj, tau, tau_u):
         # the added mass's reaction to the water's motion, and the pressure gradient that
         # accelerates the water acting on the displaced volume (Froude-Krylov, at the
         # centre of buoyancy: no moment about the origin)
-        wrench[i] += hp[i] * nudc[i] + hp[19] * fw[i]
+        wrench[i] += hp[HP_ADDED_MASS + i] * nudc[i] + hp[HP_B_OVER_G] * fw[i]
     mj_fullM(ma, da, mass.ctypes.data)
     qfrc_other = vecs[0]
     actuated = env[ENV_ACTUATED] != 0.0
@@ -248,7 +249,7 @@ def mj_plant_step(mj, tau, tau_u):
         qfrc_other[j] = qfrc_passive[j] - qfrc_bias[j]
         if actuated:
             qfrc_other[j] += qfrc_actuator[j]
-    rank = coupled_solve(nv, hp[0:6], mass, T, bb, wrench, qfrc_other, matrix, wtmp,
+    rank = coupled_solve(nv, hp[HP_ADDED_MASS:HP_ADDED_MASS + 6], mass, T, bb, wrench, qfrc_other, matrix, wtmp,
                          vecs[1], vecs[2], nu_dot, vecs[3])
     if rank < nv:
         return 2

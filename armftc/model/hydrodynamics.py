@@ -32,20 +32,23 @@ from __future__ import annotations
 import numpy as np
 
 from armftc.engine import kernels
+from armftc.engine import layout as L
 from armftc.model.params import AUVParams
 
 __all__ = ["Hydrodynamics", "AddedMassCoupling", "kinetic_energy", "hydro_params"]
 
 
 def hydro_params(params: AUVParams) -> np.ndarray:
-    """The packed hydrodynamic parameters of the kernels (20,): added mass (6), linear (6)
-    and quadratic (6) drag, buoyancy B (N), displaced mass B / g (kg)
-    (:mod:`armftc.engine.kernels`)."""
-    return np.concatenate([np.asarray(params.added_mass, dtype=float),
-                           np.asarray(params.linear_damping, dtype=float),
-                           np.asarray(params.quadratic_damping, dtype=float),
-                           [float(params.buoyancy_force),
-                            float(params.buoyancy_force) / float(params.gravity)]])
+    """The packed hydrodynamic parameters ``hp`` of the kernels (HP_SIZE,): added mass (6),
+    linear (6) and quadratic (6) drag, buoyancy B (N), displaced mass B / g (kg), at the
+    offsets HP_* of :mod:`armftc.engine.layout`."""
+    hp = np.zeros(L.HP_SIZE)
+    hp[L.HP_ADDED_MASS:L.HP_ADDED_MASS + 6] = params.added_mass
+    hp[L.HP_LINEAR:L.HP_LINEAR + 6] = params.linear_damping
+    hp[L.HP_QUADRATIC:L.HP_QUADRATIC + 6] = params.quadratic_damping
+    hp[L.HP_B] = params.buoyancy_force
+    hp[L.HP_B_OVER_G] = float(params.buoyancy_force) / float(params.gravity)
+    return hp
 
 
 def _vec6(name: str, value) -> np.ndarray:
