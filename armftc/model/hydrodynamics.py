@@ -70,15 +70,15 @@ class Hydrodynamics:
     def __init__(self, params: AUVParams):
         self.params = params
         self.packed = hydro_params(params)
-        self.added_mass = self.packed[0:6].copy()
-        self.linear_damping = self.packed[6:12].copy()
-        self.quadratic_damping = self.packed[12:18].copy()
-        self.buoyancy = float(self.packed[18])
+        self.added_mass = self.packed[L.HP_ADDED_MASS:L.HP_ADDED_MASS + 6].copy()
+        self.linear_damping = self.packed[L.HP_LINEAR:L.HP_LINEAR + 6].copy()
+        self.quadratic_damping = self.packed[L.HP_QUADRATIC:L.HP_QUADRATIC + 6].copy()
+        self.buoyancy = float(self.packed[L.HP_B])
 
     def added_mass_coriolis(self, nu) -> np.ndarray:
         """C_A(nu) nu = [w x (M_A11 v); w x (M_A22 w) + v x (M_A11 v)], body frame (6,)."""
         out = np.empty(6)
-        kernels.added_mass_coriolis(self.packed[0:6], _vec6("nu", nu), out)
+        kernels.added_mass_coriolis(self.added_mass, _vec6("nu", nu), out)
         return out
 
     def damping(self, nu) -> np.ndarray:
