@@ -115,6 +115,36 @@ class Decaying:
         return np.zeros(4)
 
 
+class Matrix(Decaying):
+    """A matrix-valued series besides the vector and the scalar."""
+
+    def telemetry(self):
+        return {**super().telemetry(), "m": self.t * np.arange(6.0).reshape(2, 3)}
+
+
+def test_both_loops_fill_one_row_layout():
+    """The Python loop's result, like the compiled loop's, is column views of one array laid
+    out by engine.loop.columns (a scalar and a matrix series included), so a series written
+    into the wrong columns, or reshaped in the wrong order, shows."""
+    from armftc.engine.loop import columns
+
+    py = _run(Matrix(), duration=0.05, control_dt=0.01)
+    fast = armftc.simulate(armftc.make_plant("simplified"), ARMFTC(), armftc.Helix(), 0.05)
+    for r in (py, fast):
+        rows = r.t.base
+        assert rows is not None and rows.ndim == 2
+        for series in (r.eta, r.nu, r.tau_applied, *r.telemetry.values()):
+            assert series.base is rows or series.base.base is rows
+    cols = columns(4, {"s": (0, 4), "clock": (4, 5), "m": (5, 11)})
+    rows = py.t.base
+    assert py.telemetry["m"].shape == (5, 2, 3) and py.telemetry["clock"].shape == (5,)
+    np.testing.assert_array_equal(rows[:, cols["telemetry/m"]].reshape(5, 2, 3),
+                                  py.telemetry["m"])
+    np.testing.assert_array_equal(py.telemetry["m"][:, 1, 2], 5.0 * py.t)
+    np.testing.assert_array_equal(rows[:, cols["eta"]], py.eta)
+    np.testing.assert_array_equal(rows[:, cols["nu"]], py.nu)
+
+
 def test_reaching_time_is_read_from_the_telemetry_s():
     r = _run(Decaying(), duration=4.0, control_dt=0.01)
     # exp(-t) <= 0.05 from t = ln 20 = 2.996 s on: the first control instant after it, 3.00

@@ -54,7 +54,6 @@ class Fused:
         self.columns = L.columns(self.nnu, cargs.telemetry,
                                extra_widths(plant, noise is not None))
         self.c_ext = L.extra_offsets(self.columns)
-        self.width = max(sl.stop for sl in self.columns.values())
         self.tel_idx = L.telemetry_index(cargs.telemetry)
         self.s_lo = cargs.telemetry["s"][0] if "s" in cargs.telemetry else -1
         self.noise = L.NO_NOISE if noise is None else (True, *noise.packed())

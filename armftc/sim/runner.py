@@ -119,33 +119,20 @@ class SimulationResult:
         return self.telemetry.get("phi_hat")
 
     @classmethod
-    def allocate(cls, plant: Plant, controller, n_rows: int, *, control_dt: float,
-                 duration: float, telemetry: dict | None = None,
-                 extras: dict | None = None) -> "SimulationResult":
-        """Rows of NaN for a run of ``n_rows`` control steps; ``telemetry``: the shapes of
-        the controller's telemetry (a dict of arrays, as from :func:`controller_telemetry`);
-        ``extras``: name -> width of the extra series."""
-        nan = lambda *shape: np.full((n_rows, *shape), np.nan)  # noqa: E731
-        tel = {} if telemetry is None else {k: nan(*np.shape(v)) for k, v in telemetry.items()}
-        ext = {k: nan(w) for k, w in (extras or {}).items()}
-        return cls(
-            plant=plant.name, controller=getattr(controller, "name", type(controller).__name__),
-            dt=plant.dt, control_dt=control_dt, duration=duration,
-            t=np.full(n_rows, np.nan), eta=nan(4), eta_dot=nan(4), eta_d=nan(4),
-            eta_d_dot=nan(4), e=nan(4), tau_cmd=nan(4), tau_applied=nan(4),
-            tau_disturbance=nan(4), nu=nan(len(plant.nu)), position=nan(3), quat=nan(4),
-            rpy=nan(3), tau_max=plant.params.tau_max_array, telemetry=tel, extras=ext)
-
-    @classmethod
     def from_rows(cls, plant: Plant, controller, rows: np.ndarray, cols: dict, *,
-                  control_dt: float, duration: float, decimation: int) -> "SimulationResult":
-        """A result whose fields are column views of one (n_rows, width) array, as the
-        compiled loop fills it (:func:`armftc.engine.loop.columns`)."""
+                  control_dt: float, duration: float, decimation: int,
+                  telemetry_shapes: dict | None = None) -> "SimulationResult":
+        """A result whose fields are column views of one (n_rows, width) array, laid out by
+        :func:`armftc.engine.loop.columns`, as both loops fill it; ``telemetry_shapes``: the
+        shape of each telemetry series where it is not a vector (a Python controller's)."""
         from armftc.engine.loop import EXT, TEL
+        shapes = telemetry_shapes or {}
         f = {name: rows[:, sl] for name, sl in cols.items()
              if not name.startswith(TEL) and not name.startswith(EXT)}
         tel = {name[len(TEL):]: rows[:, sl] for name, sl in cols.items()
                if name.startswith(TEL)}
+        tel = {k: v.reshape(v.shape[0], *shapes[k]) if k in shapes else v
+               for k, v in tel.items()}
         ext = {name[len(EXT):]: rows[:, sl] for name, sl in cols.items()
                if name.startswith(EXT)}
         f["t"] = f["t"][:, 0]
@@ -277,25 +264,30 @@ def _check_arguments(duration, controller, recording, engine, decimation, window
 
 def _new_result(plant, controller, fused, n_rows, decimation, window, control_dt, duration,
                 sensor_noise):
-    """(result, rows, n_kept): the result arrays a run fills (the compiled loop's rows, or
-    the Python loop's fields), bounded by ``window``."""
+    """(result, rows, n_kept): the rows a run fills, bounded by ``window``, and the result
+    whose fields are views of them. Both loops fill the same layout
+    (:func:`armftc.engine.loop.columns`): the compiled loop the rows, the Python loop the
+    fields."""
+    from armftc.engine.loop import columns
     from armftc.sim.adapter import extra_widths
-    rows = None
     n_kept = (n_rows + decimation - 1) // decimation
     span_rows = max(1, CHUNK_STEPS // decimation)
     if window is not None:   # the window, and as much again, so that rows move seldom
         n_kept = min(n_kept, 2 * int(window) + span_rows)
+    shapes = None
     if fused is not None:
-        rows = np.full((n_kept, fused.width), np.nan)
-        result = SimulationResult.from_rows(plant, controller, rows, fused.columns,
-                                            control_dt=control_dt, duration=duration,
-                                            decimation=decimation)
+        cols = fused.columns
     else:
-        result = SimulationResult.allocate(plant, controller, n_kept, control_dt=control_dt,
-                                           duration=duration,
-                                           telemetry=controller_telemetry(controller),
-                                           extras=extra_widths(plant, sensor_noise is not None))
-        result.decimation = decimation
+        shapes = {k: np.shape(v) for k, v in controller_telemetry(controller).items()}
+        widths, c = {}, 0
+        for k, sh in shapes.items():
+            widths[k] = (c, c + int(np.prod(sh, dtype=int)))
+            c = widths[k][1]
+        cols = columns(len(plant.nu), widths, extra_widths(plant, sensor_noise is not None))
+    rows = np.full((n_kept, max(sl.stop for sl in cols.values())), np.nan)
+    result = SimulationResult.from_rows(plant, controller, rows, cols, control_dt=control_dt,
+                                        duration=duration, decimation=decimation,
+                                        telemetry_shapes=shapes)
     return result, rows, n_kept
 
 
