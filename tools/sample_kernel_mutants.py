@@ -7,6 +7,7 @@ decorated functions, and its trampolines could not run inside numba code).
     python tools/sample_kernel_mutants.py --report            # scores per function, from the journal
     python tools/sample_kernel_mutants.py --list              # the sites, nothing run
     python tools/sample_kernel_mutants.py --files armftc/engine/effects.py --sites 12,40
+    python tools/sample_kernel_mutants.py --skip-functions closed_loop,regressor   # or --functions
 
 Lists the mutation sites of every function in the kernel files (an arithmetic operator
 swapped, a comparison turned round, a number changed, a negation dropped), each one named by
@@ -420,6 +421,10 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--sites", default=None,
                     help="comma-separated site numbers of the one file to test")
+    ap.add_argument("--functions", default=None,
+                    help="comma-separated function names: only their sites")
+    ap.add_argument("--skip-functions", default=None,
+                    help="comma-separated function names whose sites are not run")
     ap.add_argument("--part", default=None, metavar="I/N",
                     help="run only the I-th of N equal parts of the list")
     ap.add_argument("--workers", type=int, default=2)
@@ -446,6 +451,12 @@ def main() -> int:
     migrate(journal, files)
     plan = _plan(files, None if args.all else args.per_function, args.seed, only,
                  journal.read())
+    if args.functions:
+        keep = set(args.functions.split(","))
+        plan = [p for p in plan if p[4] in keep]
+    if args.skip_functions:
+        skip = set(args.skip_functions.split(","))
+        plan = [p for p in plan if p[4] not in skip]
     if args.part:
         i, n = (int(v) for v in args.part.split("/"))
         if not 1 <= i <= n:
