@@ -16,6 +16,7 @@ import pytest
 
 import armftc
 from armftc.sim.batch import BatchRun, simulate_batch
+from armftc.sim.factory import PlantOptions
 from armftc.controllers import make_controller
 from armftc.controllers.compiled import CompiledController
 from armftc.errors import SimulationDivergedError
@@ -490,7 +491,8 @@ def test_batch_runs_a_python_controller_through_the_fallback():
     (lambda: simulate_batch("mujoco", _batch_runs(1), -1.0), "duration"),
     (lambda: simulate_batch("mujoco", _batch_runs(1), 1.0, control_dt=0.0015),
      "integer multiple"),
-    (lambda: simulate_batch("simplified", _batch_runs(1), 1.0, model="auv.xml"), "model"),
+    (lambda: simulate_batch("simplified", _batch_runs(1), 1.0,
+                            options=PlantOptions(model="auv.xml")), "model"),
     (lambda: _run("mujoco", "armftc", 1.0, engine="gpu"), "engine"),
     (lambda: _run("mujoco", "armftc", 1.0, decimation=0), "decimation"),
     (lambda: _run("mujoco", "armftc", 1.0, window=0), "window"),

@@ -238,7 +238,7 @@ def test_make_vehicle_plant_uses_the_given_model_and_its_thrusters(tmp_path, pla
     np.testing.assert_array_equal(plant.thrusters.lo, -20.1)
     # the batch engine's factory builds the same plant
     from armftc.sim.batch import _plant_factory
-    other = _plant_factory(plant_name, preset(BLUE).params, 1e-3, None, opts)(
+    other = _plant_factory(plant_name, preset(BLUE).params, 1e-3, opts)(
         preset(BLUE).params)
     np.testing.assert_array_equal(other.thrusters.hi, 25.75)
     np.testing.assert_array_equal(other.thrusters.lo, -20.1)

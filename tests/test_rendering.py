@@ -24,7 +24,7 @@ import armftc  # noqa: E402
 from armftc.viz.recording import CAMERA, open_recording, read_video_stream  # noqa: E402
 from armftc.viz.rendering import FrameRenderer  # noqa: E402
 from armftc.vehicles.vehicle import Vehicle  # noqa: E402
-from armftc.viz.video import decode_samples, is_keyframe  # noqa: E402
+from armftc.viz.video import Encoding, decode_samples, is_keyframe  # noqa: E402
 
 # CI installs Mesa and sets ARMFTC_REQUIRE_GL=1, so that a broken GL fails instead of skipping.
 if BACKEND is None and os.environ.get("ARMFTC_REQUIRE_GL") == "1":
@@ -125,7 +125,8 @@ def test_vehicle_is_visible_and_moves():
 def test_video_stream_on_sim_time_with_exact_count(tmp_path, workers):
     path = tmp_path / "run.rrd"
     rec = open_recording(path)
-    fr = FrameRenderer(rate=20, width=W, height=H, workers=workers, segment_seconds=0.2)
+    fr = FrameRenderer(rate=20, width=W, height=H, workers=workers,
+                       encoding=Encoding(segment_seconds=0.2))
     _simulate(0.5, [fr], recording=rec)
     rec.disconnect()
     times, samples = read_video_stream(path)
@@ -158,7 +159,8 @@ def test_workers_do_not_change_the_stream():
     or on which worker rendered which segment."""
     streams = []
     for workers in (0, 1, 3):
-        fr = FrameRenderer(rate=30, width=64, height=48, workers=workers, segment_seconds=0.1)
+        fr = FrameRenderer(rate=30, width=64, height=48, workers=workers,
+                           encoding=Encoding(segment_seconds=0.1))
         _simulate(0.4, [fr])
         streams.append(fr.samples)
     assert len(streams[0]) == 12
@@ -239,11 +241,15 @@ def test_a_4dof_vehicle_renders_from_the_pose(tmp_path):
 
 def test_bad_arguments_raise_value_error(tmp_path):
     for kw in ({"rate": 0}, {"rate": float("nan")}, {"width": 0}, {"height": 1.5},
-               {"width": 641}, {"quality": "best"}, {"workers": -1}, {"segment_seconds": 0},
-               {"crf": 60}, {"preset": "warp"}, {"video_path": tmp_path / "a.avi"},
+               {"width": 641}, {"quality": "best"}, {"workers": -1},
+               {"encoding": Encoding(crf=60)}, {"encoding": Encoding(preset="warp")},
+               {"encoding": {"crf": 20}}, {"video_path": tmp_path / "a.avi"},
                {"video_path": tmp_path / "no" / "a.mp4"}, {"vehicle": "auv.xml"}):
         with pytest.raises(ValueError):
             FrameRenderer(**kw)
+    for s in (0, -1.0, float("nan"), True):
+        with pytest.raises(ValueError, match="segment_seconds"):
+            Encoding(segment_seconds=s)
     if BACKEND is not None:
         with pytest.raises(ValueError, match="camera"):
             FrameRenderer(camera="nope", width=8, height=8)

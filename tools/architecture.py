@@ -1,6 +1,6 @@
 """The package's plan, measured: lines per subpackage, the import graph (arrows, circles,
 imports that run upward through the floors), functions over the length limit and public
-functions with too many positional parameters.
+functions with more than 12 parameters.
 
     python tools/architecture.py            # the figures
     python tools/architecture.py --check    # exit 1 where a limit is broken
@@ -10,11 +10,9 @@ level or inside a function (a lazy import is still a dependency). A module's flo
 first entry of ``FLOORS`` whose prefix names it; an arrow runs upward when it goes to a
 higher floor. Circles are the strongly connected components of the module graph with more
 than one module. The kernels (``armftc.engine``) are exempt from the function-length limit:
-a compiled loop is one function by necessity. They are exempt from the parameter limit too:
-numba passes arrays positionally, and the engine's boundary is its typed bundles
-(``engine/layout.py``). The limit counts positional parameters: a keyword-only argument
-(``simulate(..., decimation=10)``) is named at every call and cannot be passed in the wrong
-place, as in python-control's and SciPy's solvers.
+a compiled loop is one function by necessity. Every parameter counts towards the parameter
+limit, keyword-only ones too (self and cls do not); the report also gives how many of them
+are positional.
 """
 
 from __future__ import annotations
@@ -44,7 +42,7 @@ FLOORS = (
     ("apps", ("armftc.apps",)),
 )
 MAX_FUNCTION_LINES = 120
-MAX_PUBLIC_PARAMETERS = 6
+MAX_PUBLIC_PARAMETERS = 12
 
 
 def module_name(path: Path) -> str:
@@ -141,11 +139,11 @@ def long_functions(path: Path, exempt: bool) -> list[tuple[str, int]]:
 
 
 def wide_public_functions(path: Path) -> list[tuple[str, int]]:
-    """Public functions and methods outside the engine (no leading underscore in the module
-    path or the name) with more than MAX_PUBLIC_PARAMETERS positional parameters (self and
-    cls not counted)."""
+    """(name, parameters, positional ones) of the public functions and methods (no leading
+    underscore in the module path or the name) with more than MAX_PUBLIC_PARAMETERS
+    parameters (self and cls not counted)."""
     mod = module_name(path)
-    if any(part.startswith("_") for part in mod.split(".")) or mod.startswith("armftc.engine"):
+    if any(part.startswith("_") for part in mod.split(".")):
         return []
     out = []
 
@@ -157,10 +155,11 @@ def wide_public_functions(path: Path) -> list[tuple[str, int]]:
                 name = child.name
                 if public and (not name.startswith("_") or name == "__init__"):
                     a = child.args
-                    params = [p.arg for p in a.posonlyargs + a.args]
-                    params = [p for p in params if p not in ("self", "cls")]
-                    if len(params) > MAX_PUBLIC_PARAMETERS:
-                        out.append((f"{prefix}.{name}", len(params)))
+                    positional = [p.arg for p in a.posonlyargs + a.args
+                                  if p.arg not in ("self", "cls")]
+                    n = len(positional) + len(a.kwonlyargs)
+                    if n > MAX_PUBLIC_PARAMETERS:
+                        out.append((f"{prefix}.{name}", n, len(positional)))
 
     visit(ast.parse(path.read_text()), mod, True)
     return out
@@ -205,10 +204,9 @@ def main(argv=None) -> int:
     print(f"\nfunctions over {MAX_FUNCTION_LINES} lines (outside the engine): {len(longs)}")
     for name, n in longs:
         print(f"  {name}: {n} lines")
-    print(f"public functions outside the engine with more than {MAX_PUBLIC_PARAMETERS} "
-          f"positional parameters: {len(wides)}")
-    for name, n in wides:
-        print(f"  {name}: {n} parameters")
+    print(f"public functions with more than {MAX_PUBLIC_PARAMETERS} parameters: {len(wides)}")
+    for name, n, positional in wides:
+        print(f"  {name}: {n} parameters ({positional} positional)")
     bad = loops or len(upward) > args.max_upward or engine_out or longs or wides
     return 1 if (args.check and bad) else 0
 

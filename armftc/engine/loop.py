@@ -98,11 +98,12 @@ def _finite(x):
 
 
 @_jit
-def accumulate(acc, k, tail0, eta_d, eta, tau, tau_max, s, rpy, reach_threshold,
-               capsize_rad, th_on, scale):
-    """Online statistics of control step k (module docstring), before the plant moves.
-    Saturated: |tau_i| > tau_max_i with the ideal actuator; with thrusters (``th_on``),
-    every commanded axis when the allocation scaled the command down (``scale`` < 1)."""
+def accumulate(acc, k, tail0, eta_d, eta, tau, tau_max, s, rpy, limits, th_on, scale):
+    """Online statistics of control step k (module docstring), before the plant moves;
+    ``limits`` = (reach threshold, capsize angle in rad). Saturated: |tau_i| > tau_max_i
+    with the ideal actuator; with thrusters (``th_on``), every commanded axis when the
+    allocation scaled the command down (``scale`` < 1)."""
+    reach_threshold, capsize_rad = limits
     ss = 0.0
     for i in range(4):
         e = eta_d[i] - eta[i]
@@ -270,8 +271,8 @@ def closed_loop(span, plant, law, la, sig, out):
             tau_a[i] = fx_tau_a[i]
         # row k is complete: its statistics count
         sv = cs[s_lo:s_lo + 4] if s_lo >= 0 else no_s
-        accumulate(acc, k, tail0, r_eta, eta, tau, tau_max, sv, rpy, reach_threshold,
-                   capsize_rad, th_on, aux[0])
+        accumulate(acc, k, tail0, r_eta, eta, tau, tau_max, sv, rpy,
+                   (reach_threshold, capsize_rad), th_on, aux[0])
         accumulate_effort(acc, tau_a)
         if keep:
             row = rows[j - row0]

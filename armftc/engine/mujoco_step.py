@@ -54,9 +54,11 @@ def nonacc_wrench(hp, nu, up, force, out):
 
 
 @_jit
-def coupled_solve(nv, a, mass, T, b, w, qfrc_other, matrix, wtmp, rhs, qacc, nu_dot, qfrc):
+def coupled_solve(nv, a, mass, T, b, w, qfrc_other, scratch, qacc, nu_dot, qfrc):
     """(M_q + T^T M_A T) qacc = T^T (w - M_A b) + qfrc_other; qfrc = T^T (w - M_A nu_dot)
-    with nu_dot = T qacc + b (AddedMassCoupling). Returns the Cholesky rank."""
+    with nu_dot = T qacc + b (AddedMassCoupling); ``scratch`` = (matrix (nv, nv), wtmp (6,),
+    rhs (nv,)). Returns the Cholesky rank."""
+    matrix, wtmp, rhs = scratch
     for i in range(nv):
         for j in range(nv):
             acc = 0.0
@@ -249,8 +251,8 @@ def mj_plant_step(mj, tau, tau_u):
         qfrc_other[j] = qfrc_passive[j] - qfrc_bias[j]
         if actuated:
             qfrc_other[j] += qfrc_actuator[j]
-    rank = coupled_solve(nv, hp[HP_ADDED_MASS:HP_ADDED_MASS + 6], mass, T, bb, wrench, qfrc_other, matrix, wtmp,
-                         vecs[1], vecs[2], nu_dot, vecs[3])
+    rank = coupled_solve(nv, hp[HP_ADDED_MASS:HP_ADDED_MASS + 6], mass, T, bb, wrench,
+                         qfrc_other, (matrix, wtmp, vecs[1]), vecs[2], nu_dot, vecs[3])
     if rank < nv:
         return 2
     if env[ENV_XFRC] != 0.0:

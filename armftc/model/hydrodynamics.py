@@ -138,8 +138,9 @@ class AddedMassCoupling:
         """
         f = lambda x: np.ascontiguousarray(x, dtype=float)  # noqa: E731
         rank = kernels.coupled_solve(self.nv, self.added_mass, f(mass_matrix), f(T), f(b),
-                                     f(w_nonacc), f(qfrc_other), self.matrix, self._w,
-                                     self._rhs, self.qacc, self.nu_dot, self.qfrc)
+                                     f(w_nonacc), f(qfrc_other),
+                                     (self.matrix, self._w, self._rhs), self.qacc,
+                                     self.nu_dot, self.qfrc)
         if rank < self.nv:
             raise np.linalg.LinAlgError(
                 f"joint-space mass matrix with added mass is not positive definite "

@@ -100,16 +100,12 @@ def _check_threads(threads) -> int:
     return int(threads)
 
 
-def _plant_factory(plant: str, params: AUVParams, dt: float, model, options=None):
+def _plant_factory(plant: str, params: AUVParams, dt: float, options=None):
     """A function of (vehicle params) -> plant ready for that vehicle, one per thread
     (:func:`armftc.sim.factory.plant_builder`)."""
-    import dataclasses as dc
-
     from armftc.sim.factory import PlantOptions, plant_builder
 
     opts = PlantOptions() if options is None else options
-    if isinstance(opts, PlantOptions) and model is not None:
-        opts = dc.replace(opts, model=model)
     if plant == "simplified" and isinstance(opts, PlantOptions) and opts.model is not None \
             and opts.actuators != "thrusters":
         raise ValueError("model: the simplified plant has no MJCF model; a model only "
@@ -119,7 +115,7 @@ def _plant_factory(plant: str, params: AUVParams, dt: float, model, options=None
 
 def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
                    params: AUVParams | None = None, dt: float = 1e-3,
-                   control_dt: float | None = None, model=None, threads: int | None = None,
+                   control_dt: float | None = None, threads: int | None = None,
                    decimation: int = 1, reach_threshold: float = 0.05,
                    capsize_deg: float = 60.0, progress=None, options=None) -> BatchResult:
     """Run every vehicle of ``runs`` for ``duration`` seconds (module docstring).
@@ -131,12 +127,12 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
         :func:`armftc.simulate`, the same for all.
       params: the vehicle of runs without their own (default the paper's).
       dt: plant step.
-      model: MJCF file of the MuJoCo plants (default the package's).
       threads: worker threads (None: every core this process may use).
       progress: optional callable ``progress(done, total)``, called as vehicles finish
         (from the worker threads).
-      options: an :class:`armftc.sim.factory.PlantOptions` (vehicle preset, actuators,
-        current) of every vehicle's plant; default the paper's vehicle, ideal, still water.
+      options: an :class:`armftc.sim.factory.PlantOptions` (vehicle preset or MJCF
+        ``model``, actuators, current) of every vehicle's plant; default the paper's
+        vehicle, ideal, still water.
 
     Raises ValueError for bad arguments (before anything runs); a vehicle's own failure
     is reported in ``errors`` instead.
@@ -163,7 +159,7 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
         if r.params is not None and not isinstance(r.params, AUVParams):
             raise ValueError(f"runs[{i}].params: expected AUVParams, got "
                              f"{type(r.params).__name__}")
-    get_plant = _plant_factory(plant, base, dt, model, options)
+    get_plant = _plant_factory(plant, base, dt, options)
     # arguments that simulate would reject are rejected once, before any thread starts
     probe = get_plant(base)
     control_steps(probe.dt if control_dt is None else control_dt, probe.dt)

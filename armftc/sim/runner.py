@@ -503,6 +503,7 @@ def _run_python(plant, controller, reference, result, acc, n_rows, decimation, t
     tau_max = np.ascontiguousarray(plant.params.tau_max_array, dtype=float)
     no_s = np.full(4, np.nan)
     tail0 = n_rows // 2
+    limits = (float(reach_threshold), float(capsize_rad))
     f = lambda x: np.ascontiguousarray(x, dtype=float)  # noqa: E731
     ext = result.extras
     th_on = getattr(plant, "thrusters", None) is not None
@@ -552,7 +553,7 @@ def _run_python(plant, controller, reference, result, acc, n_rows, decimation, t
             plant.step(tau)
         s = np.asarray(tel["s"], dtype=float) if "s" in tel else no_s
         accumulate(acc, k, tail0, f(ref.eta), f(eta), f(tau), tau_max,
-                   f(s) if s.shape == (4,) else no_s, f(rpy), reach_threshold, capsize_rad,
+                   f(s) if s.shape == (4,) else no_s, f(rpy), limits,
                    th_on, plant.allocation_scale if th_on else 1.0)
         accumulate_effort(acc, f(plant.tau_applied))
         if keep:

@@ -258,8 +258,8 @@ class FrameRenderer:
       quality: "auto", "full" or "fast" (module docstring).
       workers: rendering processes (default: the number of CPU cores, at most 8); 0 renders
         in the main process, after each segment's last control step.
-      segment_seconds: simulated seconds per segment, which is also the keyframe interval.
-      crf, preset: libx264 constant rate factor and preset (:class:`armftc.viz.video.H264Encoder`).
+      encoding: an :class:`armftc.viz.video.Encoding` (libx264's crf and preset, the
+        segment length, which is also the keyframe interval); default ``Encoding()``.
 
     After a run: ``frames_rendered``, ``samples`` (the H.264 samples), ``times`` (their
     simulated times) and ``stats`` (wall seconds: ``render`` and ``encode`` summed over the
@@ -272,8 +272,7 @@ class FrameRenderer:
                  height: int = 480, camera: str = "chase", video_path: str | Path | None = None,
                  required: bool = False, log_frames: bool = True, entity: str | None = None,
                  quality: str = "auto", workers: int | None = None,
-                 segment_seconds: float = 2.0, crf: float | None = None,
-                 preset: str | None = None):
+                 encoding=None):
         from armftc.viz import video
         if isinstance(rate, bool) or not isinstance(rate, (int, float)) or \
                 not math.isfinite(rate) or rate <= 0:
@@ -290,13 +289,12 @@ class FrameRenderer:
             workers = min(8, os.cpu_count() or 1)
         if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 0:
             raise ValueError(f"workers: expected an integer >= 0, got {workers!r}")
-        if isinstance(segment_seconds, bool) or not isinstance(segment_seconds, (int, float)) \
-                or not math.isfinite(segment_seconds) or segment_seconds <= 0:
-            raise ValueError(f"segment_seconds: expected simulated seconds > 0, got "
-                             f"{segment_seconds!r}")
+        encoding = video.Encoding() if encoding is None else encoding
+        if not isinstance(encoding, video.Encoding):
+            raise ValueError(f"encoding: expected armftc.viz.video.Encoding, got "
+                             f"{type(encoding).__name__}")
+        segment_seconds, crf, preset = encoding.segment_seconds, encoding.crf, encoding.preset
         # the encoder checks its own arguments: build one now, so that bad ones fail here
-        crf = video.DEFAULT_CRF if crf is None else crf
-        preset = video.DEFAULT_PRESET if preset is None else preset
         video.H264Encoder(int(width), int(height), rate, gop_seconds=segment_seconds,
                           crf=crf, preset=preset).flush()
         if video_path is not None:

@@ -28,6 +28,7 @@ Typical use (the main process concatenates the workers' segments in frame order)
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from fractions import Fraction
@@ -36,13 +37,32 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["H264Encoder", "encode_segment", "is_keyframe", "nal_unit_types", "write_mp4",
-           "log_video_stream", "decode_samples", "PRESETS", "DEFAULT_PRESET", "DEFAULT_CRF"]
+           "log_video_stream", "decode_samples", "PRESETS", "DEFAULT_PRESET", "DEFAULT_CRF",
+           "Encoding"]
 
 #: libx264 presets, fastest first.
 PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow",
            "slower", "veryslow", "placebo")
 DEFAULT_PRESET = "veryfast"
 DEFAULT_CRF = 23.0
+
+
+@dataclasses.dataclass(frozen=True)
+class Encoding:
+    """How a rendered video is encoded: libx264's constant rate factor ``crf`` (lower is
+    better and larger) and ``preset`` (:data:`PRESETS`; faster gives larger samples), and
+    ``segment_seconds``, the simulated seconds of each independently encoded segment, which
+    is also the keyframe interval. :class:`H264Encoder` checks crf and preset."""
+
+    crf: float = DEFAULT_CRF
+    preset: str = DEFAULT_PRESET
+    segment_seconds: float = 2.0
+
+    def __post_init__(self):
+        s = self.segment_seconds
+        if isinstance(s, bool) or not isinstance(s, (int, float)) or not math.isfinite(s) \
+                or s <= 0:
+            raise ValueError(f"segment_seconds: expected simulated seconds > 0, got {s!r}")
 
 # H.264 nal_unit_type values (ITU-T H.264 table 7-1)
 _NAL_IDR = 5
