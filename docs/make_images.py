@@ -1,13 +1,13 @@
 #!/usr/bin/env python3
-"""Regenerate the README's pictures (headless):
+"""Regenerate the pictures of README.md, docs/results.md and docs/bluerov2.md (headless):
 
     python docs/make_images.py            # writes docs/images/*.png
 
 * chase_frames.png: four chase-camera frames of ARM-FTC's known-parameter variant on the
-  6-DOF MuJoCo plant along the paper's helix (rendered by armftc.rendering.FrameRenderer,
+  6-DOF MuJoCo plant along the paper's helix (rendered by armftc.viz.rendering.FrameRenderer,
   the same code that draws the recording's video stream, here in this process);
 * fig6_errors.png: the paper's Fig. 6 (tracking errors of the three controllers) on the
-  simplified model, from armftc.figures;
+  simplified model, from armftc.viz.figures;
 * plants_roll.png: tracking error and roll of the three controllers on the 6-DOF plant;
 * bluerov2_frames.png: four chase-camera frames of ARM-FTC flying the BlueROV2 Heavy on its
   thrusters, roll and pitch held, in a 0.2 m/s current.
@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from armftc.gl import configure_gl
+from armftc.viz.gl import configure_gl
 
 configure_gl()
 
@@ -26,7 +26,7 @@ import numpy as np  # noqa: E402
 import armftc  # noqa: E402
 from armftc import figures  # noqa: E402
 from armftc.controllers import make_controller  # noqa: E402
-from armftc.rendering import FrameRenderer  # noqa: E402
+from armftc.viz.rendering import FrameRenderer  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "images"
 
@@ -75,13 +75,14 @@ def main() -> None:
 def bluerov2_frames(path: Path) -> None:
     from PIL import Image
 
-    from armftc.scenario import DEFAULT_HOLD, PlantOptions, helix_for, make_vehicle_plant
+    from armftc.sim.factory import PlantOptions, make_vehicle_plant
+    from armftc.vehicles.presets import preset
 
-    opts = PlantOptions(vehicle="bluerov2-heavy", actuators="thrusters", hold=DEFAULT_HOLD,
+    opts = PlantOptions(vehicle="bluerov2-heavy", actuators="thrusters", hold=preset("bluerov2-heavy").hold,
                         current=(0.2, 0.0, 0.0))
     plant, vehicle = make_vehicle_plant("mujoco", options=opts)
     r = armftc.simulate(plant, make_controller("armftc", plant.params),
-                        helix_for("bluerov2-heavy"), 30.0, eta0=(0.0, 1.0, 0.0, 0.0))
+                        preset("bluerov2-heavy").helix, 30.0, eta0=(0.0, 1.0, 0.0, 0.0))
     renderer = FrameRenderer(vehicle=vehicle, width=480, height=360, workers=0)
     Image.fromarray(frame_grid(renderer, r, (0.5, 3.0, 12.0, 25.0))).save(path)
 

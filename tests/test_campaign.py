@@ -223,7 +223,7 @@ def test_replay_rebuilds_the_run_exactly(tmp_path):
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert "metrics identical to the campaign's row" in r.stdout
-    from armftc.recording import read_recording
+    from armftc.viz.recording import read_recording
     rec = read_recording(out / "run6.rrd")
     assert rec["error/x"]["times"][-1] == pytest.approx(0.29, abs=1e-9)
 
@@ -331,7 +331,7 @@ def test_stability_map_shares_and_pictures(tmp_path, failing_controllers):
 def test_campaign_recording_draws_each_run_in_its_outcome_colour(tmp_path, failing_controllers):
     from armftc.campaign.recording import OUTCOME_COLORS, run_entity, write_campaign_recording
     from armftc.campaign.run import PATH_PERIOD
-    from armftc.recording import read_recording
+    from armftc.viz.recording import read_recording
 
     table = _mixed_campaign(tmp_path, failing_controllers)
     rows = table.to_pylist()
@@ -363,3 +363,14 @@ def test_the_shipped_specs_and_the_default_campaign_are_valid():
         assert spec.n_runs >= 1 and spec.name == p.stem
     default = CampaignSpec.from_dict(DEFAULT_SPEC)
     assert default.n_runs == 60 and set(default.grid["controller"]) == {"known", "armftc", "rise"}
+
+
+def test_plot_axes_name_factors_in_words_and_units():
+    """A stability map's axes read as a reader would write them, not as column names."""
+    from armftc.campaign.spec import factor_label
+    assert factor_label("factor_params.added_mass[1]") == "Y_vdot [kg]"
+    assert factor_label("params.added_mass[5]") == "N_rdot [kg m^2]"
+    assert factor_label("factor_bg") == "BG [m]"
+    assert factor_label("params.mass") == "m [kg]"
+    assert factor_label("params.linear_damping[3]") == "K_p [N m s/rad]"
+    assert factor_label("helix.radius") == "helix radius [m]"

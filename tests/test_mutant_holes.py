@@ -12,13 +12,14 @@ import re
 import numpy as np
 import pytest
 
-from armftc.actuators import Thrusters
-from armftc.environment import (DEFAULT_SENSOR_SIGMA, parse_current, parse_sensor_noise)
-from armftc.hydrodynamics import Hydrodynamics
-from armftc.params import AUVParams
+from armftc.vehicles.actuators import Thrusters
+from armftc.model.environment import (DEFAULT_SENSOR_SIGMA, parse_current, parse_sensor_noise)
+from armftc.model.hydrodynamics import Hydrodynamics
+from armftc.model.params import AUVParams
 from armftc.plants.base import Plant
-from armftc.scenario import PlantOptions, make_vehicle_plant
-from armftc.vehicle import Vehicle
+from armftc.sim.factory import PlantOptions, make_vehicle_plant
+from armftc.vehicles.vehicle import Vehicle
+from armftc.vehicles.presets import preset
 
 BLUE = "bluerov2-heavy"
 
@@ -209,8 +210,8 @@ def test_make_vehicle_plant_defaults_to_the_presets_parameters():
     the paper's default)."""
     for name in ("simplified", "mujoco"):
         plant, vehicle = make_vehicle_plant(name, vehicle=BLUE)
-        assert plant.params == AUVParams.preset(BLUE) != AUVParams()
-        assert vehicle.params == AUVParams.preset(BLUE)
+        assert plant.params == preset(BLUE).params != AUVParams()
+        assert vehicle.params == preset(BLUE).params
 
 
 @pytest.mark.parametrize("plant_name", ["mujoco", "simplified"])
@@ -219,8 +220,8 @@ def test_make_vehicle_plant_uses_the_given_model_and_its_thrusters(tmp_path, pla
     BlueROV2's with the thrust limits halved), not the preset's: the 6-DOF plant's, and the
     simplified plant's, which allocates through the 6-DOF model's thrusters."""
     from pathlib import Path
-    import armftc.vehicle
-    src = Path(armftc.vehicle.model_path("bluerov2_heavy.xml")).parent
+    import armftc.vehicles.vehicle
+    src = Path(armftc.vehicles.vehicle.model_path("bluerov2_heavy.xml")).parent
     for f in src.glob("*.xml"):
         text = f.read_text()
         if f.name == "bluerov2_actuators.xml":
@@ -236,9 +237,9 @@ def test_make_vehicle_plant_uses_the_given_model_and_its_thrusters(tmp_path, pla
     np.testing.assert_array_equal(plant.thrusters.hi, 25.75)
     np.testing.assert_array_equal(plant.thrusters.lo, -20.1)
     # the batch engine's factory builds the same plant
-    from armftc.batch import _plant_factory
-    other = _plant_factory(plant_name, AUVParams.preset(BLUE), 1e-3, None, opts)(
-        AUVParams.preset(BLUE))
+    from armftc.sim.batch import _plant_factory
+    other = _plant_factory(plant_name, preset(BLUE).params, 1e-3, opts)(
+        preset(BLUE).params)
     np.testing.assert_array_equal(other.thrusters.hi, 25.75)
     np.testing.assert_array_equal(other.thrusters.lo, -20.1)
 
@@ -265,7 +266,7 @@ def test_online_metrics_are_the_definitions_of_the_sums():
     the 4 steps, the tail over the steps of the planned second half it reached (step 3
     only), the saturation share of the 4 steps, the effort sum times dt, the reaching
     time one step after the last step above the threshold (step 1), from t0."""
-    from armftc.metrics import online_metrics
+    from armftc.sim.metrics import online_metrics
     acc = _acc(sum_e2=[4.0, 16.0, 36.0, 64.0], tail_e2=[9.0, 1.0, 0.25, 4.0],
                max_e=[1.5, 2.5, 3.5, 4.5], sat=[1.0, 2.0, 0.0, 4.0],
                effort=[2.0, 4.0, 6.0, 8.0], max_rp=[0.1, 0.2], last_above=1.0)
@@ -296,7 +297,7 @@ def test_online_metrics_edge_cases():
     """Above the threshold at the last step, or a non-finite s: no reaching time; a run
     stopped before the planned second half: no tail (NaN); no step at all: NaN RMS and
     None for the per-step maxima and shares."""
-    from armftc.metrics import online_metrics
+    from armftc.sim.metrics import online_metrics
     m = online_metrics(_result(), _acc(last_above=3.0), 4, 6, t0=0.0, wall_time=1.0)
     assert m["reaching_time_s"] is None
     m = online_metrics(_result(), _acc(last_above=2.0, s_finite=0.0), 4, 6, t0=0.0,
@@ -395,9 +396,9 @@ def test_a_single_actuators_force_joins_the_coupled_solve(tmp_path):
     by an affine bias) on the ideal actuator: MuJoCo applies that force, and the coupled
     solve includes it, so MuJoCo's qacc still equals the solved one."""
     from pathlib import Path
-    import armftc.vehicle
+    import armftc.vehicles.vehicle
     from armftc.plants.mujoco import MujocoPlant
-    src = Path(armftc.vehicle.model_path("bluerov2_heavy.xml")).parent
+    src = Path(armftc.vehicles.vehicle.model_path("bluerov2_heavy.xml")).parent
     for f in src.glob("*.xml"):
         text = f.read_text()
         if f.name == "bluerov2_actuators.xml":
@@ -408,7 +409,7 @@ def test_a_single_actuators_force_joins_the_coupled_solve(tmp_path):
             text = text.replace('biastype="none"', 'biastype="affine" biasprm="5 0 0"')
         text = text.replace(' act="0 0 0 0 0 0 0 0"', ' act="0"')
         (tmp_path / f.name).write_text(text)
-    v = Vehicle.load(tmp_path / "bluerov2_heavy.xml", params=AUVParams.preset(BLUE))
+    v = Vehicle.load(tmp_path / "bluerov2_heavy.xml", params=preset(BLUE).params)
     assert v.model.nu == 1
     plant = MujocoPlant(vehicle=v)
     plant.step(np.zeros(4))
@@ -417,7 +418,7 @@ def test_a_single_actuators_force_joins_the_coupled_solve(tmp_path):
 
 
 def test_sensor_noise_keeps_the_checked_tuples_and_names_the_field():
-    from armftc.environment import SensorNoise
+    from armftc.model.environment import SensorNoise
     n = SensorNoise(sigma=np.full(8, 0.5), bias=[1] * 8)
     assert n.sigma == (0.5,) * 8 and type(n.sigma) is tuple
     assert n.bias == (1.0,) * 8 and type(n.bias) is tuple and type(n.bias[0]) is float
@@ -430,8 +431,8 @@ def test_sensor_noise_keeps_the_checked_tuples_and_names_the_field():
 
 def _models_copy(tmp_path, edit):
     from pathlib import Path
-    import armftc.vehicle
-    src = Path(armftc.vehicle.model_path("bluerov2_heavy.xml")).parent
+    import armftc.vehicles.vehicle
+    src = Path(armftc.vehicles.vehicle.model_path("bluerov2_heavy.xml")).parent
     for f in src.glob("*.xml"):
         (tmp_path / f.name).write_text(edit(f.name, f.read_text()))
     return tmp_path / "bluerov2_heavy.xml"
@@ -443,7 +444,7 @@ def test_thrusters_with_different_lags_are_rejected(tmp_path):
         if name == "bluerov2_actuators.xml":
             return text.replace('dynprm="0.1"', 'dynprm="0.5"', 1)
         return text
-    v = Vehicle.load(_models_copy(tmp_path, edit), params=AUVParams.preset(BLUE))
+    v = Vehicle.load(_models_copy(tmp_path, edit), params=preset(BLUE).params)
     with pytest.raises(ValueError, match="different time constants"):
         Thrusters.from_vehicle(v)
 
@@ -451,11 +452,11 @@ def test_thrusters_with_different_lags_are_rejected(tmp_path):
 def test_a_python_disturbance_with_thrusters_alone_is_refused():
     """The Python-disturbance path of the RK4 plant has neither thrusters nor a current:
     either one alone is refused (not silently run on the ideal actuator)."""
-    from armftc.environment import Current
+    from armftc.model.environment import Current
     from armftc.plants.simplified import SimplifiedPlant
     th = Thrusters.from_vehicle(Vehicle.preset(BLUE))
     for kw in (dict(thrusters=th), dict(current=Current((0.1, 0.0, 0.0)))):
-        plant = SimplifiedPlant(AUVParams.preset(BLUE), disturbance=lambda t, e, q: np.zeros(4),
+        plant = SimplifiedPlant(preset(BLUE).params, disturbance=lambda t, e, q: np.zeros(4),
                                 **kw)
         plant.reset()
         with pytest.raises(ValueError, match="a Python disturbance runs on the ideal actuator"):
@@ -467,7 +468,7 @@ def test_set_params_writes_only_the_vehicles_body():
     plant, _ = make_vehicle_plant("mujoco", vehicle=BLUE)
     before = plant.model.body_mass.copy()
     b = plant.vehicle.body_id
-    plant.set_params(dataclasses.replace(AUVParams.preset(BLUE), mass=14.0))
+    plant.set_params(dataclasses.replace(preset(BLUE).params, mass=14.0))
     assert plant.model.body_mass[b] == 14.0
     others = np.arange(plant.model.nbody) != b
     np.testing.assert_array_equal(plant.model.body_mass[others], before[others])
@@ -489,7 +490,7 @@ def test_reset_clears_the_thrusters_set_points_and_thrusts(plant_name):
 
 
 def test_current_keeps_the_checked_velocity_and_accepts_short_time_constants():
-    from armftc.environment import Current
+    from armftc.model.environment import Current
     from armftc.plants.simplified import SimplifiedPlant
     c = Current(velocity=[1, 0, 0], time_constant=0.5, sigma=0.1)
     assert c.velocity == (1.0, 0.0, 0.0) and type(c.velocity) is tuple

@@ -12,10 +12,11 @@ import numpy as np
 import pytest
 
 import armftc
-from armftc.assets import MODELS_DIR, model_path
-from armftc.params import AUVParams
+from armftc.vehicles.assets import MODELS_DIR, model_path
+from armftc.model.params import AUVParams
 from armftc.plants.mujoco import MujocoPlant
-from armftc.vehicle import Vehicle
+from armftc.vehicles.presets import VEHICLES
+from armftc.vehicles.vehicle import Vehicle
 
 
 def _quat(roll, pitch, yaw):
@@ -44,6 +45,12 @@ def test_parameters_are_written_into_the_model():
     np.testing.assert_array_equal(b.ipos, [0.01, -0.02, -0.1])
     np.testing.assert_array_equal(b.iquat, [1, 0, 0, 0])
     np.testing.assert_array_equal(v.model.opt.gravity, [0, 0, -9.7])
+    # the CG marker the viewer shows follows the written CG, on both models' bodies
+    for model in ("auv.xml", "bluerov2_heavy.xml"):
+        v = Vehicle.load(model, params=p)
+        site = v.model.site("cg")
+        assert v.model.site_bodyid[site.id] == v.model.body("auv").id
+        np.testing.assert_array_equal(site.pos, [0.01, -0.02, -0.1])
 
 
 @pytest.mark.parametrize("dof", [6, 4])
@@ -108,7 +115,7 @@ def test_bad_input(tmp_path):
 def test_a_compiler_error_without_text_is_named_by_its_type(monkeypatch):
     import types
 
-    import armftc.vehicle as vehicle_module
+    import armftc.vehicles.vehicle as vehicle_module
 
     def fail(path):
         raise ValueError("")
@@ -195,3 +202,29 @@ def test_bare_model_names_resolve_inside_the_package_only(tmp_path, monkeypatch)
         model_path("hull.xml")     # bare: looked for in the package, not here
     with pytest.raises(ValueError, match="not found"):
         model_path("sub")          # a folder is not a model file
+
+
+def test_every_preset_is_one_consistent_entry():
+    """A preset's parameters reach both of its models, its hold gains exist exactly where its
+    6-DOF model has thrusters to hold with, and a hold asked of a vehicle without gains is
+    refused rather than silently dropped."""
+    from armftc.campaign.spec import CampaignSpec
+    from armftc.model.disturbances import make_disturbance
+
+    for name, vp in VEHICLES.items():
+        for dof, layout in ((6, "free"), (4, "slides+yaw")):
+            v = Vehicle.preset(name, dof=dof)
+            assert v.params is vp.params and v.layout == layout
+            assert v.path == model_path(vp.models[dof])
+        assert (vp.hold is not None) == (Vehicle.preset(name).model.nu > 0)
+        make_disturbance(vp.disturbance)
+        spec = CampaignSpec(name="t", draws=1, duration=1.0,
+                            grid={"vehicle": [name], "actuators": ["thrusters"],
+                                  "roll_pitch_hold": [True]})
+        factors = spec.run(0).factors
+        if vp.hold is None:
+            with pytest.raises(ValueError, match="no hold gains"):
+                spec.plant_options(factors)
+        else:
+            assert spec.plant_options(factors).hold == vp.hold
+    assert VEHICLES["paper"].params == AUVParams()

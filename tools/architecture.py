@@ -1,6 +1,6 @@
 """The package's plan, measured: lines per subpackage, the import graph (arrows, circles,
 imports that run upward through the floors), functions over the length limit and public
-functions with too many parameters.
+functions with more than 12 parameters.
 
     python tools/architecture.py            # the figures
     python tools/architecture.py --check    # exit 1 where a limit is broken
@@ -10,7 +10,9 @@ level or inside a function (a lazy import is still a dependency). A module's flo
 first entry of ``FLOORS`` whose prefix names it; an arrow runs upward when it goes to a
 higher floor. Circles are the strongly connected components of the module graph with more
 than one module. The kernels (``armftc.engine``) are exempt from the function-length limit:
-a compiled loop is one function by necessity.
+a compiled loop is one function by necessity. Every parameter counts towards the parameter
+limit, keyword-only ones too (self and cls do not); the report also gives how many of them
+are positional.
 """
 
 from __future__ import annotations
@@ -24,25 +26,20 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "armftc"
 
-#: floors from the bottom up: (name, module prefixes). Today's flat modules are placed on
-#: the floor of the subpackage that is to own them.
+#: floors from the bottom up: (name, module prefixes; "armftc" names the package's
+#: ``__init__`` alone, whose public names are what users and the programs import).
 FLOORS = (
     ("engine", ("armftc.engine",)),
-    ("base", ("armftc.errors", "armftc.progress", "armftc.outputs")),
-    ("model", ("armftc.model", "armftc.params", "armftc.kinematics", "armftc.model4",
-               "armftc.regressor", "armftc.references", "armftc.disturbances",
-               "armftc.environment", "armftc.hydrodynamics")),
-    ("vehicles", ("armftc.vehicles", "armftc.vehicle", "armftc.assets", "armftc.actuators",
-                  "armftc.models")),
+    ("base", ("armftc.errors", "armftc.outputs", "armftc._version")),
+    ("model", ("armftc.model",)),
+    ("vehicles", ("armftc.vehicles", "armftc.models")),
     ("plants", ("armftc.plants",)),
     ("controllers", ("armftc.controllers",)),
-    ("sim", ("armftc.sim", "armftc.runner", "armftc.batch", "armftc.scenario",
-             "armftc.metrics", "armftc.outcome")),
-    ("viz", ("armftc.viz", "armftc.recording", "armftc.shapes", "armftc.rendering",
-             "armftc.video", "armftc.gl", "armftc.figures")),
+    ("sim", ("armftc.sim",)),
+    ("viz", ("armftc.viz",)),
     ("campaign", ("armftc.campaign",)),
-    ("apps", ("armftc.apps", "armftc.cli")),
-    ("top", ("armftc",)),
+    ("api", ("armftc",)),                # the package's own namespace: what users import
+    ("apps", ("armftc.apps",)),
 )
 MAX_FUNCTION_LINES = 120
 MAX_PUBLIC_PARAMETERS = 12
@@ -57,7 +54,8 @@ def module_name(path: Path) -> str:
 
 def floor_of(module: str) -> int:
     for i, (_, prefixes) in enumerate(FLOORS):
-        if any(module == p or module.startswith(p + ".") for p in prefixes):
+        if any(module == p or (p != "armftc" and module.startswith(p + "."))
+               for p in prefixes):
             return i
     return len(FLOORS) - 1
 
@@ -141,8 +139,9 @@ def long_functions(path: Path, exempt: bool) -> list[tuple[str, int]]:
 
 
 def wide_public_functions(path: Path) -> list[tuple[str, int]]:
-    """Public functions and methods (no leading underscore in the module path or the
-    name) with more than MAX_PUBLIC_PARAMETERS parameters (self and cls not counted)."""
+    """(name, parameters, positional ones) of the public functions and methods (no leading
+    underscore in the module path or the name) with more than MAX_PUBLIC_PARAMETERS
+    parameters (self and cls not counted)."""
     mod = module_name(path)
     if any(part.startswith("_") for part in mod.split(".")):
         return []
@@ -156,10 +155,11 @@ def wide_public_functions(path: Path) -> list[tuple[str, int]]:
                 name = child.name
                 if public and (not name.startswith("_") or name == "__init__"):
                     a = child.args
-                    params = [p.arg for p in a.posonlyargs + a.args + a.kwonlyargs]
-                    params = [p for p in params if p not in ("self", "cls")]
-                    if len(params) > MAX_PUBLIC_PARAMETERS:
-                        out.append((f"{prefix}.{name}", len(params)))
+                    positional = [p.arg for p in a.posonlyargs + a.args
+                                  if p.arg not in ("self", "cls")]
+                    n = len(positional) + len(a.kwonlyargs)
+                    if n > MAX_PUBLIC_PARAMETERS:
+                        out.append((f"{prefix}.{name}", n, len(positional)))
 
     visit(ast.parse(path.read_text()), mod, True)
     return out
@@ -205,8 +205,8 @@ def main(argv=None) -> int:
     for name, n in longs:
         print(f"  {name}: {n} lines")
     print(f"public functions with more than {MAX_PUBLIC_PARAMETERS} parameters: {len(wides)}")
-    for name, n in wides:
-        print(f"  {name}: {n} parameters")
+    for name, n, positional in wides:
+        print(f"  {name}: {n} parameters ({positional} positional)")
     bad = loops or len(upward) > args.max_upward or engine_out or longs or wides
     return 1 if (args.check and bad) else 0
 

@@ -6,7 +6,7 @@
     armftc-compare --vehicles bluerov2-heavy --actuators ideal thrusters \
                    --currents 0,0,0 0.2,0,0 --roll-pitch-hold
 
-Runs each vehicle's helix (armftc.scenario.HELICES; the paper's with its disturbance unless
+Runs each vehicle's helix (armftc.vehicles.presets; the paper's with its disturbance unless
 --disturbance none) for each (vehicle, actuators, current, plant, controller), in parallel
 processes, and prints one metrics row per run, with the largest roll and pitch on the 6-DOF
 plant. The simulations are deterministic: the same arguments give the same numbers (wall
@@ -24,12 +24,12 @@ import os
 import sys
 from pathlib import Path
 
-from armftc.cli import positive_float, positive_int, run_main
-from armftc.params import PRESETS
-from armftc.scenario import ACTUATORS
+from armftc.apps.cli import positive_float, positive_int, run_main
+from armftc.vehicles.presets import PRESETS, preset
+from armftc.controllers import CONTROLLERS
+from armftc.plants import PLANTS
+from armftc.vehicles import ACTUATORS
 
-PLANTS = ("simplified", "mujoco-4dof", "mujoco")
-CONTROLLERS = ("known", "armftc", "rise")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -49,17 +49,19 @@ def main(argv: list[str] | None = None) -> int:
                         help="ocean currents to compare, world frame, m/s (default: still)")
     parser.add_argument("--roll-pitch-hold", action="store_true",
                         help="with thrusters: hold roll and pitch level (PD, "
-                             "armftc.scenario.DEFAULT_HOLD)")
+                             "the vehicle preset's gains)")
     parser.add_argument("--jobs", type=positive_int, default=min(4, os.cpu_count() or 1))
     parser.add_argument("--json", type=Path, default=None, help="write all metrics here")
+    parser.add_argument("--markdown", action="store_true",
+                        help="print the tables in Markdown, as docs/results.md holds them")
     args = parser.parse_args(argv)
 
     from armftc.campaign.execute import run_campaign
     from armftc.campaign.spec import CampaignSpec
     from armftc.controllers import make_controller
-    from armftc.engine.warmup import compile_notice
-    from armftc.environment import parse_current
-    from armftc.metrics import format_table
+    from armftc.apps.warmup import compile_notice
+    from armftc.model.environment import parse_current
+    from armftc.sim.metrics import format_markdown, format_table
     from armftc.outputs import check_output_file, write_text
 
     if args.json is not None:
@@ -74,8 +76,7 @@ def main(argv: list[str] | None = None) -> int:
                          "thrusters")
     currents = [[0.0, 0.0, 0.0]] if args.currents is None else \
         [list(parse_current(c, "--currents")) for c in args.currents]
-    disturbances = {v: args.disturbance or ("paper" if v == "paper" else "none")
-                    for v in args.vehicles}
+    disturbances = {v: args.disturbance or preset(v).disturbance for v in args.vehicles}
     compile_notice()
     rows = []
     for vehicle in args.vehicles:
@@ -98,8 +99,12 @@ def main(argv: list[str] | None = None) -> int:
         groups.setdefault((m["vehicle"], m["actuators"], str(m["current"])), []).append(m)
     for (vehicle, actuators, current), group in groups.items():
         hold = ", roll/pitch hold" if args.roll_pitch_hold else ""
-        print(f"\n{vehicle}: helix, {args.duration:g} s, disturbance {disturbances[vehicle]}, "
-              f"{actuators} actuators{hold}, current {current} m/s, dt {args.dt:g} s")
+        title = (f"{vehicle}: helix, {args.duration:g} s, disturbance {disturbances[vehicle]}, "
+                 f"{actuators} actuators{hold}, current {current} m/s, dt {args.dt:g} s")
+        if args.markdown:
+            print(f"\n{title}\n\n{format_markdown(group)}")
+            continue
+        print(f"\n{title}")
         print(format_table(group))
         print("largest |roll|, |pitch| [deg] and outcome:")
         for m in group:

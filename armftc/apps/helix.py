@@ -8,7 +8,7 @@
 
 Writes a Rerun recording (default helix.rrd; replay with ``rerun helix.rrd``), prints a
 metrics table and the run's outcome in one line (tracked, degraded, capsized, diverged;
-:mod:`armftc.outcome`), and optionally a JSON file of the metrics with the outcome
+:mod:`armftc.sim.outcome`), and optionally a JSON file of the metrics with the outcome
 (``--metrics``).
 """
 
@@ -20,13 +20,29 @@ import sys
 from pathlib import Path
 from types import SimpleNamespace
 
-from armftc.params import PRESETS
-from armftc.scenario import ACTUATORS, DEFAULT_HOLD
+from armftc.plants import PLANTS
+from armftc.vehicles import ACTUATORS
+from armftc.vehicles.presets import BLUEROV2_HEAVY, PRESETS, preset
 from armftc.outputs import close_recording
-from armftc.cli import nonnegative_float, nonnegative_int, positive_float, positive_int, \
+from armftc.apps.cli import nonnegative_float, nonnegative_int, positive_float, positive_int, \
     prog_name, run_main
 
-PLANTS = ("simplified", "mujoco-4dof", "mujoco")
+
+
+#: ``--roll-pitch-hold`` given without gains: the preset's
+_PRESET_HOLD = "preset"
+
+
+def _hold(value, vp):
+    """The hold gains of ``--roll-pitch-hold``: None (off), the preset's, or KP,KD."""
+    if value is None:
+        return None
+    if value == _PRESET_HOLD:
+        if vp.hold is None:
+            raise ValueError(f"--roll-pitch-hold: vehicle {vp.name!r} has no hold gains (it "
+                             "has no thrusters); give KP,KD")
+        return vp.hold
+    return _pair("--roll-pitch-hold", value)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -47,11 +63,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--actuators", default="ideal", choices=ACTUATORS,
                         help="ideal: the per-axis clip of [X, Y, Z, N]; thrusters: the MJCF's "
                              "thrusters (allocation, lag, limits; bluerov2-heavy)")
-    parser.add_argument("--roll-pitch-hold", nargs="?", const=",".join(map(str, DEFAULT_HOLD)),
-                        default=None, metavar="KP,KD",
+    parser.add_argument("--roll-pitch-hold", nargs="?", const=_PRESET_HOLD, default=None,
+                        metavar="KP,KD",
                         help="hold roll and pitch level with a PD through the thrusters "
-                             f"(default gains {DEFAULT_HOLD[0]:g},{DEFAULT_HOLD[1]:g}; off "
-                             "unless given)")
+                             "(without KP,KD: the vehicle preset's gains, "
+                             f"{BLUEROV2_HEAVY.hold[0]:g},{BLUEROV2_HEAVY.hold[1]:g} for "
+                             f"{BLUEROV2_HEAVY.name}; off unless given)")
     parser.add_argument("--current", default=None, metavar="VX,VY,VZ",
                         help="ocean current, world frame, m/s (default: still water)")
     parser.add_argument("--current-variation", default=None, metavar="TAU,SIGMA",
@@ -114,7 +131,7 @@ WINDOW_ROWS = 20_000
 
 
 def main(argv: list[str] | None = None) -> int:
-    from armftc.rendering import RenderingUnavailableError
+    from armftc.viz.rendering import RenderingUnavailableError
 
     try:
         return _main(argv)
@@ -144,24 +161,22 @@ def _main(argv: list[str] | None) -> int:
             if path == path2:
                 raise ValueError(f"{flag} and {other} name the same file {str(path)!r}")
 
-    from armftc.gl import configure_gl
+    from armftc.viz.gl import configure_gl
     configure_gl()  # before anything imports mujoco: MUJOCO_GL=egl unless the user chose
 
     import numpy as np
 
     import armftc
     from armftc.controllers import make_controller, parse_gains
-    from armftc.metrics import format_table
-    from armftc.outcome import classify
-    from armftc.runner import controller_telemetry
-    from armftc.vehicle import Vehicle
+    from armftc.sim.runner import controller_telemetry
 
-    from armftc.environment import parse_current, parse_sensor_noise
-    from armftc.scenario import PlantOptions, helix_for, make_vehicle_plant
+    from armftc.model.environment import parse_current, parse_sensor_noise
+    from armftc.sim.factory import PlantOptions, make_vehicle_plant
 
-    params = armftc.AUVParams.preset(args.vehicle)
+    vp = preset(args.vehicle)
+    params = vp.params
     if args.disturbance is None:
-        args.disturbance = "paper" if args.vehicle == "paper" else "none"
+        args.disturbance = vp.disturbance
     cur_tau, cur_sigma = None, 0.0
     if args.current_variation is not None:
         cur_tau, cur_sigma = _pair("--current-variation", args.current_variation)
@@ -170,8 +185,7 @@ def _main(argv: list[str] | None) -> int:
                              f"got {args.current_variation!r}")
     options = PlantOptions(
         vehicle=args.vehicle, model=_model_arg(args.model), actuators=args.actuators,
-        hold=None if args.roll_pitch_hold is None else _pair("--roll-pitch-hold",
-                                                             args.roll_pitch_hold),
+        hold=_hold(args.roll_pitch_hold, vp),
         current=None if args.current is None else parse_current(args.current),
         current_tau=cur_tau, current_sigma=cur_sigma, seed=args.seed)
     noise = None if args.sensor_noise is None else \
@@ -179,20 +193,19 @@ def _main(argv: list[str] | None) -> int:
     # One vehicle, for the plant, the recording's hull and the frames.
     plant, vehicle = make_vehicle_plant(args.plant, params, dt=args.dt, options=options)
     controller = make_controller(args.controller, params, gains=parse_gains(args.gain))
-    reference = helix_for(args.vehicle)
+    reference = vp.helix
     disturbance = armftc.make_disturbance(args.disturbance)
     eta0 = np.array([0.0, 1.0, 0.0, 0.0])  # the paper's initial pose
     if args.initial_noise > 0:
         eta0 = eta0 + np.random.default_rng(args.seed).normal(0.0, args.initial_noise, 4)
     control_dt = args.dt if args.control_dt is None else args.control_dt
-    armftc.runner.control_steps(control_dt, args.dt)  # validate before opening a recording
+    armftc.sim.runner.control_steps(control_dt, args.dt)  # validate before opening a recording
     telemetry = controller_telemetry(controller)
 
     import rerun as rr
 
-    from armftc.progress import Progress
-    from armftc.recording import RerunLogger, effects_layout, make_blueprint
-    from armftc.rendering import FrameRenderer
+    from armftc.viz.recording import RerunLogger, effects_layout, make_blueprint
+    from armftc.viz.rendering import FrameRenderer
 
     from armftc.outputs import Outputs
 
@@ -271,10 +284,10 @@ def _fly(args, run, target, outputs, rec) -> int:
     import rerun as rr
 
     import armftc
-    from armftc.engine.warmup import compile_notice
-    from armftc.metrics import format_table
-    from armftc.outcome import classify
-    from armftc.progress import Progress
+    from armftc.apps.warmup import compile_notice
+    from armftc.sim.metrics import format_table
+    from armftc.sim.outcome import classify
+    from armftc.sim.progress import Progress
 
     plant, controller, logger, renderer = run.plant, run.controller, run.logger, run.renderer
     options, noise, vehicle = run.options, run.noise, run.vehicle
@@ -361,7 +374,7 @@ def _pair(flag: str, text: str) -> tuple[float, float]:
 
 def _model_arg(model: Path | None):
     """``--model``: a file that exists as given is the user's; otherwise the name goes to
-    :func:`armftc.assets.model_path` (a bare name is one of the package's models)."""
+    :func:`armftc.vehicles.assets.model_path` (a bare name is one of the package's models)."""
     if model is None:
         return None
     return model.resolve() if model.is_file() else model

@@ -17,6 +17,7 @@ Workers ignore Ctrl-C (the main process decides what to keep) and are spawned fr
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -26,7 +27,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
-from armftc.campaign.run import row_columns, run_chunk
+from armftc.campaign.run import row_columns, run_spec_chunk
 from armftc.campaign.spec import CampaignSpec
 
 __all__ = ["run_campaign", "load_results", "read_manifest", "chunks_of", "CampaignResult"]
@@ -39,8 +40,8 @@ def _versions() -> dict:
     import mujoco
     import numpy
 
-    import armftc
-    return {"armftc": armftc.__version__, "mujoco": mujoco.__version__,
+    from armftc._version import __version__
+    return {"armftc": __version__, "mujoco": mujoco.__version__,
             "numpy": numpy.__version__}
 
 
@@ -147,11 +148,6 @@ def chunks_of(indices: list[int], size: int) -> list[list[int]]:
     return [indices[i:i + size] for i in range(0, len(indices), size)]
 
 
-def _run_chunk(spec_dict: dict, indices: list[int]) -> list[dict]:
-    spec = CampaignSpec.from_dict(spec_dict)
-    return run_chunk(spec, indices)
-
-
 class _InterruptGuard:
     """Ctrl-C (SIGINT) raises KeyboardInterrupt at once, except while a results part is
     being written: then it is held until the part is complete, so that an interrupted
@@ -209,15 +205,20 @@ def _worker_init() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+@dataclasses.dataclass(frozen=True)
 class CampaignResult:
     """What :func:`run_campaign` did: ``ran`` (runs done now), ``skipped`` (already there),
     ``retried`` (chunks submitted again after a worker died), ``wall_s``, ``sim_s``
     (simulated seconds of the runs done now), ``out``; ``rows`` (without ``out``: the rows,
     in run order)."""
 
-    def __init__(self, out, ran, skipped, retried, wall_s, sim_s, rows=None):
-        self.out, self.ran, self.skipped, self.retried = out, ran, skipped, retried
-        self.wall_s, self.sim_s, self.rows = wall_s, sim_s, rows
+    out: Path | None
+    ran: int
+    skipped: int
+    retried: int
+    wall_s: float
+    sim_s: float
+    rows: list | None = None
 
     def table(self):
         return load_results(self.out)
@@ -282,8 +283,8 @@ def run_campaign(spec: CampaignSpec, out: str | Path | None, *, workers: int | N
                  workers=workers, retries=retries, state=state)
     if kept is not None:
         kept.sort(key=lambda r: r["run"])
-    return CampaignResult(out, len(todo), len(done), state["retried"],
-                          time.perf_counter() - t0, state["sim"], kept)
+    return CampaignResult(out=out, ran=len(todo), skipped=len(done), retried=state["retried"],
+                          wall_s=time.perf_counter() - t0, sim_s=state["sim"], rows=kept)
 
 
 def _execute(spec_dict, chunks, finished, *, backend, ray_address, workers, retries, state):
@@ -296,7 +297,7 @@ def _execute(spec_dict, chunks, finished, *, backend, ray_address, workers, retr
                                       retries=retries)
     elif workers == 0:
         for chunk in chunks:
-            finished(_run_chunk(spec_dict, chunk))
+            finished(run_spec_chunk(spec_dict, chunk))
     else:
         _run_local(spec_dict, chunks, finished, workers=workers, retries=retries, state=state)
 
@@ -309,7 +310,7 @@ def _run_local(spec_dict, chunks, finished, *, workers, retries, state) -> None:
     while pending:
         pool = ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=ctx,
                                    initializer=_worker_init)
-        futures = {pool.submit(_run_chunk, spec_dict, list(c)): c for c in pending}
+        futures = {pool.submit(run_spec_chunk, spec_dict, list(c)): c for c in pending}
         broken = False
         try:
             remaining = set(futures)

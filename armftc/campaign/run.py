@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 from armftc.campaign.spec import CampaignSpec, RunSpec
-from armftc.runner import KeepResult
+from armftc.sim.runner import KeepResult
 
 __all__ = ["RunSetup", "build_run", "run_one", "run_chunk", "KeepResult", "row_columns",
            "METRIC_COLUMNS", "WALL_KEYS", "decimation_of"]
@@ -50,8 +50,8 @@ def build_run(spec: CampaignSpec, index: int, *, plant: bool = True) -> RunSetup
     """Plant, controller, reference, disturbance and initial pose of run ``index``
     (``plant=False``: without building the plant and its vehicle, for a batch, which
     simulates ``drawn.params`` on a plant of its own)."""
-    import armftc
     from armftc.controllers import make_controller
+    from armftc.model.disturbances import PaperDisturbance, make_disturbance
 
     run = spec.run(index)
     f = run.factors
@@ -64,13 +64,13 @@ def build_run(spec: CampaignSpec, index: int, *, plant: bool = True) -> RunSetup
     if not plant:
         plant = None
     else:
-        from armftc.scenario import make_vehicle_plant
+        from armftc.sim.factory import make_vehicle_plant
         # the vehicle also for the simplified plant: the recording and the frames draw it
         plant, vehicle = make_vehicle_plant(plant_name, drawn.params, dt=spec.dt,
                                             options=spec.plant_options(f))
     controller = make_controller(f["controller"], nominal)   # designed on the nominal vehicle
-    disturbance = armftc.make_disturbance(f.get("disturbance", "paper"))
-    if isinstance(disturbance, armftc.PaperDisturbance) and drawn.disturbance_scale != 1.0:
+    disturbance = make_disturbance(f.get("disturbance", "paper"))
+    if isinstance(disturbance, PaperDisturbance) and drawn.disturbance_scale != 1.0:
         disturbance = dataclasses.replace(disturbance, amplitude=tuple(
             drawn.disturbance_scale * a for a in disturbance.amplitude))
     eta0 = np.asarray(spec.eta0, dtype=float) + drawn.eta0_offset
@@ -146,10 +146,10 @@ def run_one(spec: CampaignSpec, index: int) -> dict:
 
 def run_chunk(spec: CampaignSpec, indices, *, threads: int = 1) -> list[dict]:
     """The results rows of runs ``indices`` of ``spec``, in that order, simulated as one
-    batch per plant (:func:`armftc.batch.simulate_batch` on ``threads`` threads). A run that
+    batch per plant (:func:`armftc.sim.batch.simulate_batch` on ``threads`` threads). A run that
     diverges or raises is a row with that outcome (KeyboardInterrupt and SystemExit still
     propagate)."""
-    from armftc.batch import BatchRun, simulate_batch
+    from armftc.sim.batch import BatchRun, simulate_batch
 
     rows, groups = {}, {}
     for index in indices:
@@ -181,7 +181,7 @@ def run_chunk(spec: CampaignSpec, indices, *, threads: int = 1) -> list[dict]:
 
 
 def _finish_row(spec, row, result, error, setup, wall_s) -> dict:
-    from armftc.outcome import classify
+    from armftc.sim.outcome import classify
 
     for k in _drawn_values(spec):
         row.setdefault(f"drawn_{k}", math.nan)
@@ -202,3 +202,9 @@ def _finish_row(spec, row, result, error, setup, wall_s) -> dict:
     row["metrics_json"] = json.dumps({k: v for k, v in metrics.items() if k not in WALL_KEYS})
     row["path_xyz"] = [] if result is None else flown_path(result)
     return {k: row[k] for k in row_columns(spec)}
+
+
+def run_spec_chunk(spec_dict: dict, indices: list[int]) -> list[dict]:
+    """:func:`run_chunk` of a spec sent as a dict: what a worker process or a Ray task
+    runs (a dict pickles without the spec's file)."""
+    return run_chunk(CampaignSpec.from_dict(spec_dict), indices)

@@ -22,7 +22,7 @@ A spec (TOML, read with the standard library's ``tomllib``)::
     mass = {relative = 0.2}
     added_mass = {relative = 0.2}
 
-    [outcome]              # thresholds of the outcome classes (armftc.outcome)
+    [outcome]              # thresholds of the outcome classes (armftc.sim.outcome)
     capsize_deg = 60.0
 
 Grid factors set the *nominal* vehicle and scenario, which the controller is designed on and
@@ -38,14 +38,13 @@ vehicles, and any run can be rebuilt alone from the spec and its index.
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import math
 import re
 import tomllib
 from pathlib import Path
 
-from armftc.params import AUVParams
-from armftc.references import Helix
+from armftc.model.params import AUVParams
+from armftc.model.references import Helix
 
 __all__ = ["CampaignSpec", "RunSpec", "load_spec", "GRID_FACTORS"]
 
@@ -115,7 +114,7 @@ class CampaignSpec:
         _number("reach_threshold", self.reach_threshold, positive=True)
         if self.control_dt is not None:
             _number("control_dt", self.control_dt, positive=True)
-            from armftc.runner import control_steps
+            from armftc.sim.runner import control_steps
             control_steps(self.control_dt, self.dt)
         eta0 = tuple(self.eta0) if isinstance(self.eta0, (list, tuple)) else ()
         if len(eta0) != 4:
@@ -173,7 +172,7 @@ class CampaignSpec:
             raise ValueError(f"campaign spec: [uncertainty]: {exc}") from None
 
     def thresholds(self):
-        from armftc.outcome import OutcomeThresholds
+        from armftc.sim.outcome import OutcomeThresholds
         if not isinstance(self.outcome, dict):
             raise ValueError("campaign spec: [outcome]: expected a table")
         try:
@@ -217,7 +216,8 @@ class CampaignSpec:
     def nominal(self, factors: dict) -> AUVParams:
         """The nominal vehicle of a grid point: the vehicle preset's AUVParams with its
         params.* and bg factors."""
-        base_params = AUVParams.preset(factors.get("vehicle", "paper"))
+        from armftc.vehicles.presets import preset
+        base_params = preset(factors.get("vehicle", "paper")).params
         changes: dict = {}
         for key, value in factors.items():
             m = _PARAM.match(key)
@@ -240,26 +240,31 @@ class CampaignSpec:
             raise ValueError(f"campaign spec: grid: {msg}") from None
 
     def reference(self, factors: dict) -> Helix:
-        """The vehicle's helix (armftc.scenario.HELICES) with the helix.* factors."""
-        from armftc.scenario import helix_for
+        """The vehicle preset's helix with the helix.* factors."""
+        from armftc.vehicles.presets import preset
         kw = {m.group(1): v for k, v in factors.items() if (m := _HELIX.match(k))}
-        return dataclasses.replace(helix_for(factors.get("vehicle", "paper")), **kw)
+        return dataclasses.replace(preset(factors.get("vehicle", "paper")).helix, **kw)
 
     def plant_options(self, factors: dict):
-        """The :class:`armftc.scenario.PlantOptions` of a grid point (a campaign's current
+        """The :class:`armftc.sim.factory.PlantOptions` of a grid point (a campaign's current
         is constant)."""
-        from armftc.scenario import DEFAULT_HOLD, PlantOptions
+        from armftc.sim.factory import PlantOptions
+        from armftc.vehicles.presets import preset
         cur = factors.get("current")
-        return PlantOptions(vehicle=factors.get("vehicle", "paper"),
+        vp = preset(factors.get("vehicle", "paper"))
+        if factors.get("roll_pitch_hold") and vp.hold is None:
+            raise ValueError(f"campaign spec: roll_pitch_hold: vehicle {vp.name!r} has no hold "
+                             "gains (it has no thrusters)")
+        return PlantOptions(vehicle=vp.name,
                             actuators=factors.get("actuators", "ideal"),
-                            hold=DEFAULT_HOLD if factors.get("roll_pitch_hold") else None,
+                            hold=vp.hold if factors.get("roll_pitch_hold") else None,
                             current=None if cur is None or not any(cur) else
                             tuple(float(v) for v in cur))
 
 
 def _check_factor(key: str, values: list) -> None:
     from armftc.controllers import make_controller
-    from armftc.disturbances import _DISTURBANCES
+    from armftc.model.disturbances import _DISTURBANCES
     from armftc.plants import PLANTS
 
     where = f"campaign spec: grid.{key}"
@@ -283,10 +288,10 @@ def _check_factor(key: str, values: list) -> None:
     elif key == "disturbance":
         one_of("disturbance", tuple(_DISTURBANCES))
     elif key == "vehicle":
-        from armftc.params import PRESETS
+        from armftc.vehicles.presets import PRESETS
         one_of("vehicle", PRESETS)
     elif key == "actuators":
-        from armftc.scenario import ACTUATORS
+        from armftc.sim.factory import ACTUATORS
         one_of("actuators", ACTUATORS)
     elif key == "roll_pitch_hold":
         for v in values:
@@ -335,3 +340,25 @@ def load_spec(path: str | Path) -> CampaignSpec:
     except UnicodeDecodeError:
         raise ValueError(f"campaign spec {str(p)!r}: not a text file") from None
     return CampaignSpec.from_dict(data)
+
+
+#: grid factors that are not parameters, as axis labels
+_FACTOR_LABELS = {"bg": "BG [m]", "uncertainty_level": "uncertainty level",
+                  "disturbance": "disturbance", "plant": "plant", "controller": "controller",
+                  "vehicle": "vehicle", "helix.radius": "helix radius [m]",
+                  "helix.omega": "helix angular rate [rad/s]",
+                  "helix.climb_rate": "climb rate [m/s]", "helix.yaw_rate": "yaw rate [rad/s]"}
+
+
+def factor_label(name: str) -> str:
+    """A grid factor (or its results column ``factor_<name>``) in words and units, for axes:
+    ``params.added_mass[1]`` -> ``Y_vdot [kg]``, ``bg`` -> ``BG [m]``; other names as they
+    are."""
+    import re
+    from armftc.model.params import FIELD_LABELS, field_label
+    name = name.removeprefix("factor_")
+    m = re.fullmatch(r"params\.(\w+)(?:\[(\d+)\])?", name)
+    if m and m.group(1) in FIELD_LABELS:
+        return field_label(m.group(1), None if m.group(2) is None else int(m.group(2)))
+    return _FACTOR_LABELS.get(name, name)
+

@@ -18,7 +18,7 @@ second half, max |e|, saturated steps, sum of tau_applied^2, max |roll| and |pit
 row with ||s|| above the reaching threshold, whether every ||s|| was finite, and the first
 row whose |roll| or |pitch| exceeds the capsize limit (with both angles there).
 
-Status codes (``STATUS``): 0 ran the span, 1 MuJoCo warning, 2 coupled mass matrix not
+Status codes (``armftc.engine.layout.STATUS``): 0 ran the span, 1 MuJoCo warning, 2 coupled mass matrix not
 positive definite, 3 non-finite state after a plant step, 4 non-finite command, 5 time went
 backwards in the controller.
 """
@@ -31,23 +31,18 @@ import numpy as np
 
 from armftc.engine import effects as E
 from armftc.engine import kernels as K
-from armftc.engine.kernels import _jit
+from armftc.engine._base import _jit
 
 import numba as nb
 
-# plant, reference and disturbance kinds
-PLANT_SIMPLIFIED, PLANT_MUJOCO = 0, 1
-REF_HELIX, REF_CONSTANT = 0, 1
-DIST_NONE, DIST_PAPER = 0, 1
+from armftc.engine.layout import (  # noqa: F401  (the ACC_*, X_* names: loop.* for callers)
+    ACC_CAPSIZE_ROW, ACC_CAPSIZE_RP, ACC_EFFORT, ACC_LAST_ABOVE, ACC_MAX_E, ACC_MAX_RP,
+    ACC_S_FINITE, ACC_SAT, ACC_SIZE, ACC_SUM_E2, ACC_TAIL_E2, BUF_LAW_CODE, BUF_SIZE, BUF_TAU,
+    C_NU, DIST_NONE, PLANT_MUJOCO, R_E, R_ETA, R_ETA_D, R_ETA_D_DOT, R_ETA_DOT, R_POS, R_QUAT,
+    R_RPY, R_T, R_TAU, R_TAU_A, R_TAU_D, ROW_FIXED, ST_NONFINITE_COMMAND, ST_NONFINITE_STATE,
+    ST_OK, ST_TIME_BACKWARDS, X_CURRENT, X_SCALE, X_SEEN, X_SETPOINT, X_SIZE, X_THRUST,
+    X_WRENCH, Mujoco, Simplified)
 
-STATUS = {0: "ok", 1: "MuJoCo warning", 2: "mass matrix not positive definite",
-          3: "non-finite state", 4: "non-finite command", 5: "time went backwards"}
-
-#: (name, width) of the row columns before nu and the telemetry
-_FIXED = (("t", 1), ("eta", 4), ("eta_dot", 4), ("eta_d", 4), ("eta_d_dot", 4), ("e", 4),
-          ("tau_cmd", 4), ("tau_applied", 4), ("tau_disturbance", 4), ("position", 3),
-          ("quat", 4), ("rpy", 3))
-C_NU = 43
 #: prefix of the telemetry columns' names
 TEL = "telemetry/"
 
@@ -58,27 +53,12 @@ _EXTRA_KEYS = ("thrust", "thrust_setpoint", "wrench", "allocation_scale", "curre
                "seen_eta")
 
 
-def extra_widths(plant, noise: bool) -> dict[str, int]:
-    """The extra series of a run on ``plant``: with thrusters, each thruster's force and
-    set-point, the achieved body wrench (6) and the allocation's scale; with a current, the
-    water's world velocity; with sensor noise, the pose the controller saw."""
-    out = {}
-    th = getattr(plant, "thrusters", None)
-    if th is not None:
-        out.update(thrust=th.n, thrust_setpoint=th.n, wrench=6, allocation_scale=1)
-    if getattr(plant, "current", None) is not None:
-        out["current"] = 3
-    if noise:
-        out["seen_eta"] = 4
-    return out
-
-
 def columns(nnu: int, telemetry: dict, extras: dict | None = None) -> dict[str, slice]:
     """Column slices of a row for a plant with ``nnu`` body velocities and a controller
     whose telemetry layout is ``telemetry`` (name -> (start, stop) of its state), then the
     ``extras`` (name -> width, :func:`extra_widths`)."""
     out, c = {}, 0
-    for name, width in _FIXED + (("nu", nnu),) + tuple((TEL + k, b - a) for k, (a, b)
+    for name, width in ROW_FIXED + (("nu", nnu),) + tuple((TEL + k, b - a) for k, (a, b)
                                                        in telemetry.items()) + tuple(
             (EXT + k, w) for k, w in (extras or {}).items()):
         out[name] = slice(c, c + width)
@@ -101,11 +81,6 @@ def telemetry_index(telemetry: dict) -> np.ndarray:
     return np.array(idx, dtype=np.int64)
 
 
-ACC_SUM_E2, ACC_TAIL_E2, ACC_MAX_E, ACC_SAT, ACC_EFFORT = 0, 4, 8, 12, 16
-ACC_MAX_RP, ACC_LAST_ABOVE, ACC_S_FINITE, ACC_CAPSIZE_ROW, ACC_CAPSIZE_RP = 20, 22, 23, 24, 25
-ACC_SIZE = 27
-
-
 def new_acc() -> np.ndarray:
     acc = np.zeros(ACC_SIZE)
     acc[ACC_LAST_ABOVE] = -1.0
@@ -123,11 +98,12 @@ def _finite(x):
 
 
 @_jit
-def accumulate(acc, k, tail0, eta_d, eta, tau, tau_max, s, rpy, reach_threshold,
-               capsize_rad, th_on, scale):
-    """Online statistics of control step k (module docstring), before the plant moves.
-    Saturated: |tau_i| > tau_max_i with the ideal actuator; with thrusters (``th_on``),
-    every commanded axis when the allocation scaled the command down (``scale`` < 1)."""
+def accumulate(acc, k, tail0, eta_d, eta, tau, tau_max, s, rpy, limits, th_on, scale):
+    """Online statistics of control step k (module docstring), before the plant moves;
+    ``limits`` = (reach threshold, capsize angle in rad). Saturated: |tau_i| > tau_max_i
+    with the ideal actuator; with thrusters (``th_on``), every commanded axis when the
+    allocation scaled the command down (``scale`` < 1)."""
+    reach_threshold, capsize_rad = limits
     ss = 0.0
     for i in range(4):
         e = eta_d[i] - eta[i]
@@ -162,12 +138,6 @@ def accumulate_effort(acc, tau_applied):
         acc[ACC_EFFORT + i] += tau_applied[i] * tau_applied[i]
 
 
-#: extra columns' offsets ``c_ext`` (-1: absent): thrust (n), thrust set-points (n),
-#: achieved wrench (6), allocation scale (1), current (3), the state the controller saw (4)
-X_THRUST, X_SETPOINT, X_WRENCH, X_SCALE, X_CURRENT, X_SEEN = 0, 1, 2, 3, 4, 5
-X_SIZE = 6
-
-
 @_jit
 def _put(row, c, src, n):
     """row[c:c + n] = src[:n] when the column exists (c >= 0)."""
@@ -177,27 +147,24 @@ def _put(row, c, src, n):
 
 
 @nb.njit(nogil=True, error_model="numpy")
-def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
-                plant_kind, sstate, mp, sws,
-                ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat,
-                xquat, warning, hp, ws, mjx, fx,
-                tau_max, law, lp, cs, tel_idx, s_lo,
-                ref_kind, ref_p, dist_kind, dist_p, noise_on, sn, sn_rng, c_ext,
-                reach_threshold, capsize_rad, rows, row0, acc, buf):
-    """Run control steps k0 .. k1 - 1 of one vehicle (module docstring); row j = k //
-    decimation is written at rows[j - row0].
-
-    ``steps`` (1,) int64: the plant's step count (its time is steps dt), advanced here.
-    ``mjx``, ``fx``: the MuJoCo plant's environment arrays and the plant's actuator and
-    current arrays (armftc.engine.effects). ``law``, ``lp``, ``cs``: the compiled control
-    law, its constants and its state (armftc.controllers.compiled); ``tel_idx``: the state
-    indices recorded in each row; ``s_lo``: where the sliding variable s (4,) starts in the
-    state (-1: none). ``noise_on``, ``sn``, ``sn_rng``: sensor noise on what the law sees.
-    ``c_ext``: the extra columns (X_*). ``buf`` (96,): scratch. Returns (status, k): k is
-    the first control step not finished (k1 when the span ran), status as in STATUS."""
+def closed_loop(span, plant, law, la, sig, out):
+    """Run control steps span.k0 .. span.k1 - 1 of one vehicle (module docstring) with the
+    compiled control ``law``; the arguments are the bundles of :mod:`armftc.engine.layout`
+    (Span, PlantArgs, LawArgs, Signals, Outputs). Returns (status, k): k is the first
+    control step not finished (k1 when the span ran), status as in
+    armftc.engine.layout.STATUS."""
+    k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps = span
+    plant_kind, simp, mj, fx, tau_max = plant
+    sstate, mp, sws = simp
+    ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat, xquat, \
+        warning, hp, ws, mjx = mj
+    lp, cs, tel_idx, s_lo = la
+    ref_kind, ref_p, dist_kind, dist_p, noise_on, sn, sn_rng = sig
+    c_ext, reach_threshold, capsize_rad, rows, row0, acc, buf = out
     eta, eta_dot, nu4, rpy = buf[0:4], buf[4:8], buf[8:12], buf[12:16]
     r_eta, r_dot, r_ddot = buf[16:20], buf[20:24], buf[24:28]
-    tau, tau_a, tau_u = buf[28:32], buf[32:36], buf[36:40]
+    tau, tau_a, tau_u = buf[BUF_TAU:BUF_TAU + 4], buf[BUF_TAU + 4:BUF_TAU + 8], \
+        buf[BUF_TAU + 8:BUF_TAU + 12]
     s_eta, s_eta_dot, s_nu4, s_rpy = buf[40:44], buf[44:48], buf[48:52], buf[52:56]
     no_s = buf[56:60]
     m_eta, m_eta_dot, m_nu4 = buf[64:68], buf[68:72], buf[72:76]
@@ -205,9 +172,8 @@ def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
     nnu = 6 if (plant_kind == PLANT_MUJOCO and nv == 6) else 4
     tail0 = n_rows // 2
     tel_s = C_NU + nnu
-    th_on = fx[2]
-    act, ctrl, ach, fx_tau_a, aux, cur = fx[12], fx[11], fx[13], fx[14], fx[15], fx[0]
-    env, xfrc, xipos, qfrc_act = mjx
+    th_on = fx.th_on
+    act, ctrl, ach, fx_tau_a, aux, cur = fx.act, fx.ctrl, fx.ach, fx.tau_a, fx.aux, fx.cur
     for k in range(k0, k1):
         t = t0 + k * control_dt
         if plant_kind == PLANT_MUJOCO:
@@ -226,25 +192,25 @@ def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
         else:
             bad = law(t, eta, eta_dot, nu4, r_eta, r_dot, r_ddot, tau_max, lp, cs, tau)
         if bad:
-            buf[60] = bad
-            return 5, k
+            buf[BUF_LAW_CODE] = bad
+            return ST_TIME_BACKWARDS, k
         keep = k % decimation == 0
         j = k // decimation
         if keep:
             row = rows[j - row0]
-            row[0] = t
+            row[R_T] = t
             for i in range(4):
-                row[1 + i] = eta[i]
-                row[5 + i] = eta_dot[i]
-                row[9 + i] = r_eta[i]
-                row[13 + i] = r_dot[i]
-                row[17 + i] = r_eta[i] - eta[i]
-                row[21 + i] = tau[i]
+                row[R_ETA + i] = eta[i]
+                row[R_ETA_DOT + i] = eta_dot[i]
+                row[R_ETA_D + i] = r_eta[i]
+                row[R_ETA_D_DOT + i] = r_dot[i]
+                row[R_E + i] = r_eta[i] - eta[i]
+                row[R_TAU + i] = tau[i]
             if plant_kind == PLANT_MUJOCO:
                 for i in range(3):
-                    row[33 + i] = xpos[body, i]
+                    row[R_POS + i] = xpos[body, i]
                 for i in range(4):
-                    row[36 + i] = xquat[body, i]
+                    row[R_QUAT + i] = xquat[body, i]
                 nu6 = K.mj_nu6(ws)
                 if nnu == 6:
                     for i in range(6):
@@ -256,15 +222,15 @@ def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
                     row[C_NU + 3] = nu6[5]
             else:
                 for i in range(3):
-                    row[33 + i] = eta[i]
-                row[36] = math.cos(0.5 * eta[3])
-                row[37] = 0.0
-                row[38] = 0.0
-                row[39] = math.sin(0.5 * eta[3])
+                    row[R_POS + i] = eta[i]
+                row[R_QUAT] = math.cos(0.5 * eta[3])
+                row[R_QUAT + 1] = 0.0
+                row[R_QUAT + 2] = 0.0
+                row[R_QUAT + 3] = math.sin(0.5 * eta[3])
                 for i in range(4):
                     row[C_NU + i] = sstate[4 + i]
             for i in range(3):
-                row[40 + i] = rpy[i]
+                row[R_RPY + i] = rpy[i]
             for i in range(tel_idx.shape[0]):
                 row[tel_s + i] = cs[tel_idx[i]]
             _put(row, c_ext[X_THRUST], act, act.shape[0])      # the thrust at t_k
@@ -272,7 +238,7 @@ def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
             _put(row, c_ext[X_SEEN], m_eta, 4)
         # the plant over one control period
         if not _finite(tau):
-            return 4, k
+            return ST_NONFINITE_COMMAND, k
         for sub in range(substeps):
             tp = steps[0] * dt
             if plant_kind == PLANT_MUJOCO:
@@ -282,9 +248,7 @@ def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
                     K.mj_readout(body, nnu == 6, xpos, xmat, xquat, ws, nv, s_eta, s_eta_dot,
                                  s_nu4, s_rpy)
                 K.disturbance(dist_kind, tp, eta if sub == 0 else s_eta, dist_p, tau_u)
-                st = E.mj_step_full(ma, da, body, nv, qvel, qfrc_applied, qfrc_passive,
-                                    qfrc_bias, xpos, xmat, warning, hp, ws, tau, tau_max, tau_u,
-                                    env, xfrc, xipos, qfrc_act, dt, fx)
+                st = E.mj_step_full(mj, tau, tau_max, tau_u, dt, fx)
                 steps[0] += 1
                 if st != 0:
                     for i in range(4):
@@ -294,7 +258,7 @@ def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
                         and math.isfinite(K.mj_yaw(ws))):
                     for i in range(4):
                         tau_a[i] = fx_tau_a[i]
-                    return 3, k
+                    return ST_NONFINITE_STATE, k
             else:
                 E.simplified_step_full(tp, dt, sstate[0:4], sstate[4:8], tau, tau_max, mp,
                                        dist_kind, dist_p, tau_u, sws, fx)
@@ -302,172 +266,52 @@ def closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps,
                 if not _finite(sstate):
                     for i in range(4):
                         tau_a[i] = fx_tau_a[i]
-                    return 3, k
+                    return ST_NONFINITE_STATE, k
         for i in range(4):
             tau_a[i] = fx_tau_a[i]
         # row k is complete: its statistics count
         sv = cs[s_lo:s_lo + 4] if s_lo >= 0 else no_s
-        accumulate(acc, k, tail0, r_eta, eta, tau, tau_max, sv, rpy, reach_threshold,
-                   capsize_rad, th_on, aux[0])
+        accumulate(acc, k, tail0, r_eta, eta, tau, tau_max, sv, rpy,
+                   (reach_threshold, capsize_rad), th_on, aux[0])
         accumulate_effort(acc, tau_a)
         if keep:
             row = rows[j - row0]
             for i in range(4):
-                row[25 + i] = tau_a[i]
-                row[29 + i] = tau_u[i]
+                row[R_TAU_A + i] = tau_a[i]
+                row[R_TAU_D + i] = tau_u[i]
             _put(row, c_ext[X_SETPOINT], ctrl, ctrl.shape[0])
             _put(row, c_ext[X_WRENCH], ach, 6)
             _put(row, c_ext[X_SCALE], aux, 1)
-    return 0, k1
+    return ST_OK, k1
 
 
-# closed_loop with armftc's own laws fixed: module-level kernels that numba caches on disk
-# (a law passed as an argument, as for a user's compiled controller, compiles the loop
-# again in every process)
+# closed_loop with armftc's own laws fixed: module-level kernels that numba caches on disk.
+# A law passed as an argument (a user's compiled controller) makes the loop's signature hold
+# a function type, which numba's cache cannot key on: that loop compiles in every process.
 @_jit
-def closed_loop_armftc(
-        k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps, plant_kind, sstate,
-        mp, sws, ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat,
-        xquat, warning, hp, ws, mjx, fx, tau_max, lp, cs, tel_idx, s_lo, ref_kind, ref_p,
-        dist_kind, dist_p, noise_on, sn, sn_rng, c_ext, reach_threshold, capsize_rad, rows,
-        row0, acc, buf):
-    return closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps, plant_kind,
-                       sstate, mp, sws, ma, da, body, nv, qvel, qfrc_applied, qfrc_passive,
-                       qfrc_bias, xpos, xmat, xquat, warning, hp, ws, mjx, fx, tau_max,
-                       K.armftc_law, lp, cs, tel_idx, s_lo, ref_kind, ref_p, dist_kind, dist_p,
-                       noise_on, sn, sn_rng, c_ext, reach_threshold, capsize_rad, rows, row0,
-                       acc, buf)
+def closed_loop_armftc(span, plant, la, sig, out):
+    return closed_loop(span, plant, K.armftc_law, la, sig, out)
 
 
 @_jit
-def closed_loop_rise(
-        k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps, plant_kind, sstate,
-        mp, sws, ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat,
-        xquat, warning, hp, ws, mjx, fx, tau_max, lp, cs, tel_idx, s_lo, ref_kind, ref_p,
-        dist_kind, dist_p, noise_on, sn, sn_rng, c_ext, reach_threshold, capsize_rad, rows,
-        row0, acc, buf):
-    return closed_loop(k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps, plant_kind,
-                       sstate, mp, sws, ma, da, body, nv, qvel, qfrc_applied, qfrc_passive,
-                       qfrc_bias, xpos, xmat, xquat, warning, hp, ws, mjx, fx, tau_max,
-                       K.rise_law, lp, cs, tel_idx, s_lo, ref_kind, ref_p, dist_kind, dist_p,
-                       noise_on, sn, sn_rng, c_ext, reach_threshold, capsize_rad, rows, row0,
-                       acc, buf)
+def closed_loop_rise(span, plant, la, sig, out):
+    return closed_loop(span, plant, K.rise_law, la, sig, out)
 
 
 #: the cached loop of each built-in law
 BUILTIN_LOOPS = {K.armftc_law: closed_loop_armftc, K.rise_law: closed_loop_rise}
 
 
-# ----------------------------------------------------------------------------- Python side
+# ----------------------------------------------------------------------------- placeholders
 _NONE1 = np.zeros(1)
 _NONE2 = np.zeros((1, 1))
 _NONE_I = np.zeros(2, dtype=np.int32)[::2]   # strided, like MjData.warning.number
 _NONE_WS = K.mj_workspace(1)
 _NONE_MJX = (np.zeros(K.ENV_SIZE), np.zeros((1, 6)), np.zeros((1, 3)), np.zeros(1))
-_NO_NOISE = (False, np.zeros(E.SN_SIZE), np.zeros(4, dtype=np.int64))
-
-
-def plant_args(plant) -> tuple | None:
-    """The kernel arguments of a built-in plant (its own arrays, advanced in place), or None
-    for any other plant."""
-    from armftc.plants.mujoco import MujocoPlant
-    from armftc.plants.simplified import SimplifiedPlant
-
-    if type(plant) is SimplifiedPlant:
-        return (PLANT_SIMPLIFIED, plant._state, plant._mp, plant._ws,
-                0, 0, 0, 4, _NONE1, _NONE1, _NONE1, _NONE1, _NONE2, _NONE2, _NONE2, _NONE_I,
-                _NONE1, _NONE_WS, _NONE_MJX, plant._fx)
-    if type(plant) is MujocoPlant:
-        qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat, warning = plant._views
-        return (PLANT_MUJOCO, _NONE1, _NONE1, _NONE1,
-                plant.model._address, plant.data._address, plant._body, plant.nv, qvel,
-                qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat, plant.data.xquat, warning,
-                plant._hp, plant._wsv, plant._mjx, plant._fx)
-    return None
-
-
-def controller_args(controller):
-    """The :class:`~armftc.controllers.compiled.ControllerKernel` of a compiled controller
-    (one whose ``__call__`` is CompiledController's), or None."""
-    from armftc.controllers.compiled import CompiledController
-
-    if isinstance(controller, CompiledController) and \
-            type(controller).__call__ is CompiledController.__call__:
-        return controller.kernel()
-    return None
-
-
-class Fused:
-    """The compiled closed loop of one (plant, controller, reference, disturbance), all of
-    them built-in; :meth:`build` returns None when one is not."""
-
-    def __init__(self, plant, pargs, cargs, rargs, dargs, noise=None):
-        self.plant = plant
-        self.pargs, self.cargs, self.rargs, self.dargs = pargs, cargs, rargs, dargs
-        self.nnu = len(plant.nu)
-        self.columns = columns(self.nnu, cargs.telemetry,
-                               extra_widths(plant, noise is not None))
-        self.c_ext = extra_offsets(self.columns)
-        self.width = max(sl.stop for sl in self.columns.values())
-        self.tel_idx = telemetry_index(cargs.telemetry)
-        self.s_lo = cargs.telemetry["s"][0] if "s" in cargs.telemetry else -1
-        self.noise = _NO_NOISE if noise is None else (True, *noise.packed())
-        self.buf = np.zeros(96)
-        self.steps = np.zeros(1, dtype=np.int64)
-
-    @classmethod
-    def build(cls, plant, controller, reference, noise=None) -> "Fused | None":
-        from armftc.disturbances import compiled_disturbance
-        from armftc.references import compiled_reference
-
-        pargs, cargs = plant_args(plant), controller_args(controller)
-        rargs, dargs = compiled_reference(reference), compiled_disturbance(plant.disturbance)
-        if pargs is None or cargs is None or rargs is None or dargs is None:
-            return None
-        return cls(plant, pargs, cargs, rargs, dargs, noise)
-
-    def run(self, k0, k1, n_rows, decimation, t0, control_dt, substeps, reach_threshold,
-            capsize_rad, rows, row0, acc) -> tuple[int, int]:
-        """Control steps k0 .. k1 - 1 (see closed_loop); the plant's clock and last forces
-        follow."""
-        plant = self.plant
-        self.steps[0] = plant._n_steps
-        c = self.cargs
-        loop = BUILTIN_LOOPS.get(c.law)
-        law = () if loop is not None else (c.law,)
-        loop = closed_loop if loop is None else loop
-        status, k = loop(
-            k0, k1, n_rows, decimation, t0, control_dt, substeps, plant.dt, self.steps,
-            *self.pargs, plant._tau_max, *law, c.params, c.state, self.tel_idx, self.s_lo,
-            self.rargs[0], self.rargs[1], self.dargs[0], self.dargs[1], *self.noise,
-            self.c_ext, reach_threshold, capsize_rad, rows, row0, acc, self.buf)
-        b = self.buf
-        steps = int(self.steps[0])
-        if status in (1, 2):      # the step that raised does not count, as in Plant.step
-            steps -= 1
-        plant._n_steps = steps
-        plant.t = steps * plant.dt
-        if k > k0 or status:
-            plant.tau_commanded = b[28:32].copy()
-            plant.tau_applied = b[32:36].copy()
-            plant.tau_disturbance = b[36:40].copy()
-        return int(status), int(k)
-
-    def error(self, status: int, k: int, controller_name: str) -> BaseException:
-        """The exception of a failed span, as the per-step plant would have raised it."""
-        from armftc.errors import SimulationDivergedError
-
-        plant = self.plant
-        if status == 4:
-            return SimulationDivergedError(plant.t, plant.state_vector(),
-                                           f"non-finite command tau = {self.buf[28:32]}")
-        if status == 5:
-            from armftc.controllers.compiled import law_error
-            return ValueError(law_error(controller_name, int(self.buf[60]), plant.t))
-        if status == 3:
-            return SimulationDivergedError(plant.t, plant.state_vector())
-        try:
-            plant.raise_status(status, plant.t + plant.dt)
-        except BaseException as exc:  # noqa: BLE001 - returned, raised by the caller
-            return exc
-        return RuntimeError(f"closed loop stopped with status {status}")
+#: what a plant that is not the 4-DOF model passes for its arrays
+NO_SIMPLIFIED = Simplified(_NONE1, _NONE1, _NONE1)
+#: what a plant that is not a MuJoCo one passes for MuJoCo's model, data and views
+NO_MUJOCO = Mujoco(0, 0, 0, 4, _NONE1, _NONE1, _NONE1, _NONE1, _NONE2, _NONE2, _NONE2,
+                   _NONE_I, _NONE1, _NONE_WS, _NONE_MJX)
+#: the noise arguments of a run without sensor noise
+NO_NOISE = (False, np.zeros(E.SN_SIZE), np.zeros(4, dtype=np.int64))

@@ -22,10 +22,10 @@ import abc
 
 import numpy as np
 
-from armftc.disturbances import Disturbance
+from armftc.model.disturbances import Disturbance
 from armftc.errors import SimulationDivergedError
-from armftc.kinematics import world_to_body
-from armftc.params import AUVParams
+from armftc.model.kinematics import world_to_body
+from armftc.model.params import AUVParams
 
 __all__ = ["Plant", "as_vector"]
 
@@ -104,6 +104,22 @@ class Plant(abc.ABC):
         if not np.all(np.isfinite(state)):
             raise SimulationDivergedError(self.t, state)
 
+    @property
+    def steps_taken(self) -> int:
+        """Plant steps since the last reset (the clock is ``steps_taken * dt``)."""
+        return self._n_steps
+
+    def kernel_advanced(self, steps: int, forces=None) -> None:
+        """The compiled loop advanced this plant's arrays to ``steps`` steps since the reset;
+        ``forces``: its last [tau_commanded, tau_applied, tau_disturbance] (12,), or None
+        when it took no control step."""
+        self._n_steps = steps
+        self.t = steps * self.dt
+        if forces is not None:
+            self.tau_commanded = np.array(forces[0:4])
+            self.tau_applied = np.array(forces[4:8])
+            self.tau_disturbance = np.array(forces[8:12])
+
     def saturated(self) -> np.ndarray:
         """Boolean (4,): which axes were saturated in the last step (thrusters: every
         commanded axis when the allocation had to scale the command down)."""
@@ -113,55 +129,58 @@ class Plant(abc.ABC):
 
     # ------------------------------------------------------------ actuators and current
     def _init_effects(self, actuators, current, *, ctrl=None, act=None) -> None:
-        """The kernels' ``fx`` tuple (armftc.engine.effects) of this plant's thrusters (or
-        the ideal actuator) and current; ``ctrl`` and ``act``: where the set-points and
+        """The kernels' Effects bundle ``fx`` (armftc.engine.layout) of this plant's thrusters
+        (or the ideal actuator) and current; ``ctrl`` and ``act``: where the set-points and
         thrusts live (MjData's for the MuJoCo plant, own arrays otherwise)."""
-        from armftc.actuators import Thrusters
+        from armftc.vehicles.actuators import Thrusters
         from armftc.engine import effects as E
-        from armftc.environment import Current
+        from armftc.engine.layout import Effects, ThrusterArrays
+        from armftc.model.environment import Current
 
         if actuators is not None and not isinstance(actuators, Thrusters):
-            raise ValueError(f"actuators: expected None (ideal) or armftc.actuators.Thrusters, "
+            raise ValueError(f"actuators: expected None (ideal) or armftc.vehicles.actuators.Thrusters, "
                              f"got {type(actuators).__name__}")
         if current is not None and not isinstance(current, Current):
-            raise ValueError(f"current: expected None or armftc.environment.Current, got "
+            raise ValueError(f"current: expected None or armftc.model.environment.Current, got "
                              f"{type(current).__name__}")
         self.thrusters, self.current = actuators, current
         if actuators is not None:
-            tp, B6, Ba, lo, hi, normals, offsets, work = actuators.kernel_args()
+            th = actuators.kernel_args()
             n = actuators.n
         else:
             n = 1
-            tp, B6, Ba = np.zeros(E.TP_SIZE), np.zeros((6, 1)), np.zeros((4, 1))
-            lo, hi, normals, offsets, work = (np.zeros(1), np.zeros(1), np.zeros((1, 4)),
-                                              np.zeros(1), np.zeros(1))
+            th = ThrusterArrays(np.zeros(E.TP_SIZE), np.zeros((6, 1)), np.zeros((4, 1)),
+                                np.zeros(1), np.zeros(1), np.zeros((1, 4)), np.zeros(1),
+                                np.zeros(1))
         ctrl = np.zeros(n) if ctrl is None else ctrl
         act = np.zeros(n) if act is None else act
         cur, rng = (Current() if current is None else current).packed()
-        self._fx = (cur, rng, actuators is not None, tp, B6, Ba, lo, hi, normals, offsets,
-                    work, ctrl, act, np.zeros(6), np.zeros(4), np.zeros(E.AUX_SIZE))
-        self._fx[15][E.AUX_SCALE] = 1.0     # no command scaled down before the first step
+        self._fx = Effects(np.empty_like(cur), np.empty_like(rng), actuators is not None, th,
+                           ctrl, act, np.zeros(6), np.zeros(4), np.zeros(E.AUX_SIZE))
+        self._reset_effects()
 
     def _reset_effects(self) -> None:
-        from armftc.environment import Current
+        """The effects' state at t = 0: the current's initial value and generator, thrusts,
+        set-points and forces 0, no command scaled down yet (scale 1)."""
+        from armftc.engine import effects as E
+        from armftc.model.environment import Current
         cur, rng = (Current() if self.current is None else self.current).packed()
         fx = self._fx
-        fx[0][:] = cur
-        fx[1][:] = rng
-        for a in fx[11:16]:
+        fx.cur[:] = cur
+        fx.rng[:] = rng
+        for a in (fx.ctrl, fx.act, fx.ach, fx.tau_a, fx.aux):
             a[...] = 0.0
-        from armftc.engine import effects as E
-        fx[15][E.AUX_SCALE] = 1.0
+        fx.aux[E.AUX_SCALE] = 1.0
 
     @property
     def thrust(self) -> np.ndarray | None:
         """(n,) the thrusters' forces now (N), or None with the ideal actuator."""
-        return None if self.thrusters is None else self._fx[12].copy()
+        return None if self.thrusters is None else self._fx.act.copy()
 
     @property
     def thrust_setpoint(self) -> np.ndarray | None:
         """(n,) the allocation's set-points of the last step (N), or None."""
-        return None if self.thrusters is None else self._fx[11].copy()
+        return None if self.thrusters is None else self._fx.ctrl.copy()
 
     @property
     def wrench_achieved(self) -> np.ndarray:
@@ -171,17 +190,17 @@ class Plant(abc.ABC):
             w = np.zeros(6)
             w[[0, 1, 2, 5]] = self.tau_applied
             return w
-        return self._fx[13].copy()
+        return self._fx.ach.copy()
 
     @property
     def allocation_scale(self) -> float:
         """The last step's allocation scale: 1 when the command was achievable."""
-        return float(self._fx[15][0]) if self.thrusters is not None else 1.0
+        return float(self._fx.aux[0]) if self.thrusters is not None else 1.0
 
     @property
     def current_velocity(self) -> np.ndarray:
         """(3,) the water's world velocity now (m/s)."""
-        return self._fx[0][0:3].copy()
+        return self._fx.cur[0:3].copy()
 
     def disturbance_force(self, t: float, eta: np.ndarray, nu4: np.ndarray) -> np.ndarray:
         if self.disturbance is None:

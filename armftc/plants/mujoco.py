@@ -2,8 +2,8 @@
 ("mujoco-4dof"), with the hydrodynamics of docs/model.md section 8 applied by armftc.
 
 MuJoCo integrates the rigid body (mass, inertia and CG written from
-:class:`~armftc.params.AUVParams`, weight as gravity at the CG). Everything hydrodynamic,
-exact added mass included, comes from :mod:`armftc.hydrodynamics` and enters as a joint force
+:class:`~armftc.model.params.AUVParams`, weight as gravity at the CG). Everything hydrodynamic,
+exact added mass included, comes from :mod:`armftc.model.hydrodynamics` and enters as a joint force
 each step:
 
 1. ``mj_step1``: kinematics, joint-space inertia M_q and bias forces qfrc_bias (gravity,
@@ -15,7 +15,7 @@ each step:
    joint and the slides + hinge.
 3. Coupled solve (M_q + T^T M_A T) qacc = T^T (w_nonacc - M_A b) + qfrc_passive - qfrc_bias,
    then qfrc_applied = T^T (w_nonacc - M_A nu_dot): no acceleration from a previous step, so
-   it is stable for any added/rigid mass ratio (:class:`~armftc.hydrodynamics.AddedMassCoupling`).
+   it is stable for any added/rigid mass ratio (:class:`~armftc.model.hydrodynamics.AddedMassCoupling`).
 4. ``mj_step2``: MuJoCo's qacc equals the solved one to round-off; it integrates.
 
 Integrator: MuJoCo's semi-implicit Euler (``integrator="Euler"``, forced on the compiled
@@ -36,10 +36,11 @@ import numpy as np
 
 from armftc.errors import SimulationDivergedError
 from armftc.engine import effects, kernels
-from armftc.hydrodynamics import Hydrodynamics
-from armftc.params import DOF4, AUVParams
+from armftc.engine.layout import SMALL_YAW, VEC_QACC
+from armftc.model.hydrodynamics import Hydrodynamics
+from armftc.model.params import DOF4, AUVParams
 from armftc.plants.base import Plant
-from armftc.vehicle import DEFAULT_MODELS, Vehicle, write_params
+from armftc.vehicles.vehicle import DEFAULT_MODELS, Vehicle, write_params
 
 __all__ = ["MujocoPlant", "DEFAULT_MODELS", "WRENCH_PATHS"]
 
@@ -51,7 +52,7 @@ class MujocoPlant(Plant):
     """AUV simulated by MuJoCo with armftc's hydrodynamics (see the module docstring).
 
     Args:
-      params: :class:`~armftc.params.AUVParams` (default: the paper's vehicle). Mass,
+      params: :class:`~armftc.model.params.AUVParams` (default: the paper's vehicle). Mass,
         inertia and CG are written into the compiled model; gravity is ``params.gravity``.
       dt: physics step in s (becomes the model's timestep).
       disturbance: body-frame tau_u(t, eta, nu4), applied at the origin as tau - tau_u,
@@ -60,13 +61,13 @@ class MujocoPlant(Plant):
       model_path: MJCF file to load instead of ``models/auv.xml`` / ``models/auv_4dof.xml``;
         it needs a body named "auv" with a free joint (dof=6) or x, y, z slides and a yaw
         hinge through the body origin (dof=4).
-      vehicle: a :class:`~armftc.vehicle.Vehicle` (model and parameters) instead of
+      vehicle: a :class:`~armftc.vehicles.vehicle.Vehicle` (model and parameters) instead of
         ``params`` and ``model_path``; the plant simulates a copy of its model, so the same
         vehicle can be handed to the recording's hull shapes and the renderer.
-      thrusters: an :class:`~armftc.actuators.Thrusters` of the model's actuators: the
+      thrusters: an :class:`~armftc.vehicles.actuators.Thrusters` of the model's actuators: the
         command is allocated to them each step and their lagging thrust moves the vehicle
         (None: the ideal per-axis clip at ``params.tau_max``, docs/model.md section 12).
-      current: an :class:`~armftc.environment.Current` of the water (None: still water).
+      current: an :class:`~armftc.model.environment.Current` of the water (None: still water).
       wrench: where the hydrodynamic wrench goes: "xfrc" (``data.xfrc_applied`` of the
         body, at its centre of mass; the default) or "qfrc" (``data.qfrc_applied``).
 
@@ -150,6 +151,23 @@ class MujocoPlant(Plant):
         self._hp = self.hydrodynamics.packed
         self.reset()
 
+    def _bundle(self):
+        """The kernels' Mujoco bundle (armftc.engine.layout) of this plant."""
+        from armftc.engine import layout as Y
+        qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat, warning = self._views
+        return Y.Mujoco(self.model._address, self.data._address, self._body, self.nv, qvel,
+                        qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat, self.data.xquat,
+                        warning, self._hp, self._wsv, self._mjx)
+
+    def kernel_args(self) -> tuple:
+        """The compiled loop's plant arguments (:mod:`armftc.engine.loop`): MuJoCo's model and
+        data by address, live views of the data, this plant's arrays and its per-axis
+        limits."""
+        from armftc.engine import layout as Y
+        from armftc.engine import loop as L
+        return Y.PlantArgs(Y.PLANT_MUJOCO, L.NO_SIMPLIFIED, self._bundle(), self._fx,
+                           self._tau_max)
+
     # ------------------------------------------------------------------ state
     def _nu_shapes(self):
         return ((4,), (6,)) if self.dof == 6 else ((4,),)
@@ -180,10 +198,10 @@ class MujocoPlant(Plant):
 
     @property
     def _T(self) -> np.ndarray:
-        return self._wsv[4]
+        return self._wsv.T
 
     def _set_yaw(self, psi: float) -> None:
-        self._wsv[9][3] = psi                     # the workspace's continuous yaw
+        self._wsv.small[SMALL_YAW] = psi          # the workspace's continuous yaw
 
     def prepare(self) -> None:
         """``mj_step1`` at the current state and the read-outs of it (T, the body velocity,
@@ -201,23 +219,23 @@ class MujocoPlant(Plant):
         else:
             tau_u = self.disturbance_force(self.t, self.eta, self.nu4)
         self.tau_disturbance = tau_u
-        status = effects.mj_step_full(self.model._address, self.data._address, self._body,
-                                      self.nv, *self._views, self._hp, self._wsv,
+        status = effects.mj_step_full(self._bundle(),
                                       np.ascontiguousarray(self.tau_commanded, dtype=float),
                                       self._tau_max, np.ascontiguousarray(tau_u, dtype=float),
-                                      *self._mjx, self.dt, self._fx)
-        self.tau_applied = self._fx[14].copy()
+                                      self.dt, self._fx)
+        self.tau_applied = self._fx.tau_a.copy()
         if status:
             self.raise_status(status, self.t + self.dt)
 
     def raise_status(self, status: int, t: float) -> None:
-        """The error of a kernel status (:data:`armftc.engine.loop.STATUS`) at time t."""
+        """The error of a kernel status (:data:`armftc.engine.layout.STATUS`) at time t."""
+        from armftc.engine.layout import ST_MUJOCO_WARNING, ST_NOT_POSITIVE_DEFINITE
         d = self.data
-        if status == 1:
+        if status == ST_MUJOCO_WARNING:
             names = [mujoco.mjtWarning(i).name for i, n in enumerate(d.warning.number) if n]
             raise SimulationDivergedError(t, self.state_vector(),
                                           f"MuJoCo warning {', '.join(names)}")
-        if status == 2:
+        if status == ST_NOT_POSITIVE_DEFINITE:
             raise np.linalg.LinAlgError(
                 "joint-space mass matrix with added mass is not positive definite")
         raise SimulationDivergedError(t, self.state_vector())
@@ -233,7 +251,7 @@ class MujocoPlant(Plant):
     @property
     def qacc_solved(self) -> np.ndarray:
         """(nv,) generalized acceleration from the coupled solve of the last step."""
-        return self._wsv[7][2].copy()
+        return self._wsv.vecs[VEC_QACC].copy()
 
     @property
     def nu6(self) -> np.ndarray:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from armftc.disturbances import compiled_disturbance
+from armftc.model.disturbances import compiled_disturbance
 from armftc.engine import effects, kernels
 from armftc.plants.base import Plant
 
@@ -19,9 +19,9 @@ class SimplifiedPlant(Plant):
     the stage's time and state, so it is integrated as the continuous-time model prescribes.
     ``tau_disturbance`` reports its value at the start of the step.
 
-    ``thrusters`` (:class:`~armftc.actuators.Thrusters`, from the vehicle's 6-DOF MJCF):
+    ``thrusters`` (:class:`~armftc.vehicles.actuators.Thrusters`, from the vehicle's 6-DOF MJCF):
     the command is allocated to them and their lagging thrust (MuJoCo's ``filterexact``,
-    mirrored) is the applied force; ``current`` (:class:`~armftc.environment.Current`): the
+    mirrored) is the applied force; ``current`` (:class:`~armftc.model.environment.Current`): the
     model in the velocity relative to the water (docs/model.md section 12).
 
     The step is the compiled :func:`armftc.engine.kernels.simplified_step`; with a
@@ -41,6 +41,14 @@ class SimplifiedPlant(Plant):
         self._ws = np.zeros(64)
         self._buf = np.zeros(8)
 
+    def kernel_args(self) -> tuple:
+        """The compiled loop's plant arguments (:mod:`armftc.engine.loop`): this plant's own
+        arrays, advanced in place, and its per-axis limits."""
+        from armftc.engine import layout as Y
+        from armftc.engine import loop as L
+        return Y.PlantArgs(Y.PLANT_SIMPLIFIED, Y.Simplified(self._state, self._mp, self._ws),
+                           L.NO_MUJOCO, self._fx, self._tau_max)
+
     def _reset(self, eta, nu):
         self._reset_effects()
         self._state[0:4] = eta
@@ -55,7 +63,7 @@ class SimplifiedPlant(Plant):
                 self.t, self.dt, self._state[0:4], self._state[4:8],
                 np.ascontiguousarray(self.tau_commanded, dtype=float), self._tau_max,
                 self._mp, kind[0], kind[1], tau_u, self._ws, self._fx)
-            self.tau_applied = self._fx[14].copy()
+            self.tau_applied = self._fx.tau_a.copy()
         else:
             if self.thrusters is not None or self.current is not None:
                 raise ValueError("a Python disturbance runs on the ideal actuator without a "

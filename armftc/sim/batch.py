@@ -1,0 +1,215 @@
+"""Many vehicles at once: :func:`simulate_batch` runs N closed loops, each with its own
+vehicle parameters, controller, reference, disturbance and initial state, on a pool of
+threads, and returns one :class:`~armftc.SimulationResult` (with its metrics) per vehicle.
+
+    runs = [BatchRun(ARMFTC(nominal), params=drawn[i], eta0=(0, 1, 0, 0)) for i in range(N)]
+    batch = simulate_batch("mujoco", runs, duration=60.0, threads=2, decimation=100)
+    batch.results[i].metrics["rms_error"], batch.errors[i], batch.steps_per_second
+
+How it runs. Vehicles do not interact, so the batch advances each vehicle over its whole
+run before taking the next: every thread owns one plant (one MuJoCo model and data, the
+model's rigid body rewritten for each vehicle with :meth:`MujocoPlant.set_params`) and
+calls :func:`armftc.simulate` on it, whose compiled loop releases the GIL; the threads
+take vehicles from a shared queue. The answers are those of ``simulate`` on a plant built
+for that vehicle, bit for bit, whatever the number of threads and the order in which they
+finish (tested).
+
+A vehicle whose controller, reference or disturbance is not one of armftc's runs through
+the Python loop of ``simulate`` (the per-vehicle fallback: same answers, holding the GIL,
+at the Python loop's speed; docs/engine.md). A vehicle that diverges or raises stops alone: its error is in
+``errors[i]`` and its partial result in ``results[i]``; the others run on.
+
+Memory: each result keeps every ``decimation``-th control step (89 floats a row for ARM-FTC
+on the 6-DOF plant); the metrics are computed from every step.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+from typing import Sequence
+
+import numpy as np
+
+from armftc.model.params import AUVParams
+from armftc.model.references import Helix
+from armftc.sim.runner import KeepResult
+
+__all__ = ["BatchRun", "BatchResult", "simulate_batch", "PLANTS"]
+
+from armftc.plants import PLANTS  # noqa: E402 - re-exported: the plants a batch simulates
+
+
+
+@dataclasses.dataclass
+class BatchRun:
+    """One vehicle of a batch.
+
+    controller: an object with ``reset()`` and ``__call__`` (armftc's own run compiled).
+    reference: ``reference(t)``; default the paper's helix.
+    disturbance: ``disturbance(t, eta, nu)`` or None.
+    params: the plant's vehicle (None: the batch's ``params``).
+    eta0, nu0: initial pose (default reference(0)) and body velocity.
+    sensor_noise: an :class:`armftc.model.environment.SensorNoise` on what its controller sees.
+    """
+
+    controller: object
+    reference: object = dataclasses.field(default_factory=Helix)
+    disturbance: object = None
+    params: AUVParams | None = None
+    eta0: object = None
+    nu0: object = None
+    sensor_noise: object = None
+
+
+@dataclasses.dataclass
+class BatchResult:
+    """Per-vehicle results of :func:`simulate_batch`, in the order of the runs."""
+
+    results: list            # SimulationResult per vehicle (partial where it failed)
+    errors: list             # the exception each vehicle raised, or None
+    wall_s: float            # wall-clock seconds of the whole batch
+    threads: int
+    control_steps: int       # control steps simulated, all vehicles together
+
+    @property
+    def steps_per_second(self) -> float:
+        """Vehicle control steps per wall-clock second."""
+        return self.control_steps / self.wall_s if self.wall_s > 0 else math.nan
+
+    @property
+    def metrics(self) -> list[dict]:
+        return [r.metrics if r is not None else {} for r in self.results]
+
+    def failed(self) -> list[int]:
+        """Indices of the vehicles that raised."""
+        return [i for i, e in enumerate(self.errors) if e is not None]
+
+
+def _check_threads(threads) -> int:
+    import os
+    if threads is None:
+        return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
+                   else (os.cpu_count() or 1))
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
+        raise ValueError(f"threads: expected an integer >= 1 (or None: all cores), got "
+                         f"{threads!r}")
+    return int(threads)
+
+
+def _plant_factory(plant: str, params: AUVParams, dt: float, options=None):
+    """A function of (vehicle params) -> plant ready for that vehicle, one per thread
+    (:func:`armftc.sim.factory.plant_builder`)."""
+    from armftc.sim.factory import PlantOptions, plant_builder
+
+    opts = PlantOptions() if options is None else options
+    if plant == "simplified" and isinstance(opts, PlantOptions) and opts.model is not None \
+            and opts.actuators != "thrusters":
+        raise ValueError("model: the simplified plant has no MJCF model; a model only "
+                         "brings its thrusters (actuators 'thrusters')")
+    return plant_builder(plant, params, dt=dt, options=opts, per_thread=True)[0]
+
+
+def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
+                   params: AUVParams | None = None, dt: float = 1e-3,
+                   control_dt: float | None = None, threads: int | None = None,
+                   decimation: int = 1, reach_threshold: float = 0.05,
+                   capsize_deg: float = 60.0, progress=None, options=None) -> BatchResult:
+    """Run every vehicle of ``runs`` for ``duration`` seconds (module docstring).
+
+    Args:
+      plant: one of :data:`PLANTS`.
+      runs: the vehicles (:class:`BatchRun`).
+      duration, control_dt, decimation, reach_threshold, capsize_deg: as
+        :func:`armftc.simulate`, the same for all.
+      params: the vehicle of runs without their own (default the paper's).
+      dt: plant step.
+      threads: worker threads (None: every core this process may use).
+      progress: optional callable ``progress(done, total)``, called as vehicles finish
+        (from the worker threads).
+      options: an :class:`armftc.sim.factory.PlantOptions` (vehicle preset or MJCF
+        ``model``, actuators, current) of every vehicle's plant; default the paper's
+        vehicle, ideal, still water.
+
+    Raises ValueError for bad arguments (before anything runs); a vehicle's own failure
+    is reported in ``errors`` instead.
+    """
+    from armftc.sim.runner import control_steps, simulate
+
+    if plant not in PLANTS:
+        raise ValueError(f"unknown plant {plant!r}; expected one of {', '.join(PLANTS)}")
+    runs = list(runs)
+    if not runs:
+        raise ValueError("runs: expected at least one BatchRun")
+    for i, r in enumerate(runs):
+        if not isinstance(r, BatchRun):
+            raise ValueError(f"runs[{i}]: expected a BatchRun, got {type(r).__name__}")
+    threads = min(_check_threads(threads), len(runs))
+    if params is None:
+        from armftc.vehicles.presets import preset
+        base = preset(getattr(options, "vehicle", "paper")).params
+    else:
+        base = params
+    if not isinstance(base, AUVParams):
+        raise ValueError(f"params: expected AUVParams, got {type(base).__name__}")
+    for i, r in enumerate(runs):
+        if r.params is not None and not isinstance(r.params, AUVParams):
+            raise ValueError(f"runs[{i}].params: expected AUVParams, got "
+                             f"{type(r.params).__name__}")
+    get_plant = _plant_factory(plant, base, dt, options)
+    # arguments that simulate would reject are rejected once, before any thread starts
+    probe = get_plant(base)
+    control_steps(probe.dt if control_dt is None else control_dt, probe.dt)
+    if not isinstance(duration, (int, float)) or not math.isfinite(duration) or duration <= 0:
+        raise ValueError(f"duration: expected a finite number of seconds > 0, got {duration!r}")
+
+    results: list = [None] * len(runs)
+    errors: list = [None] * len(runs)
+    steps = [0] * len(runs)
+    done = [0]
+    lock = threading.Lock()
+    queue = iter(range(len(runs)))
+    stop = threading.Event()          # set on Ctrl-C: the threads take no further vehicle
+
+    def worker() -> None:
+        while not stop.is_set():
+            with lock:
+                i = next(queue, None)
+            if i is None:
+                return
+            r = runs[i]
+            keep = KeepResult()
+            try:
+                p = get_plant(base if r.params is None else r.params)
+                simulate(p, r.controller, r.reference, duration,
+                                disturbance=r.disturbance, control_dt=control_dt,
+                                eta0=r.eta0, nu0=r.nu0, observers=[keep],
+                                reach_threshold=reach_threshold, decimation=decimation,
+                                capsize_deg=capsize_deg, sensor_noise=r.sensor_noise)
+            except Exception as exc:  # noqa: BLE001 - a vehicle's failure is its own
+                errors[i] = exc
+            results[i] = keep.result
+            steps[i] = 0 if keep.result is None else int(keep.result.online.get("steps", 0))
+            with lock:
+                done[0] += 1
+                n = done[0]
+            if progress is not None:
+                progress(n, len(runs))
+
+    wall0 = time.perf_counter()
+    if threads == 1:
+        worker()
+    else:
+        with ThreadPoolExecutor(threads, thread_name_prefix="armftc-batch") as pool:
+            futures = [pool.submit(worker) for _ in range(threads)]
+            try:
+                for f in futures:
+                    f.result()
+            except BaseException:     # KeyboardInterrupt: finish the vehicles under way only
+                stop.set()
+                raise
+    wall = time.perf_counter() - wall0
+    return BatchResult(results, errors, wall, threads, int(sum(steps)))
