@@ -501,3 +501,33 @@ def test_current_keeps_the_checked_velocity_and_accepts_short_time_constants():
     # a plant feels its current from construction on, before any reset
     plant = SimplifiedPlant(AUVParams(), current=Current((0.2, -0.1, 0.0)))
     np.testing.assert_array_equal(plant.current_velocity, [0.2, -0.1, 0.0])
+
+
+@pytest.mark.parametrize("law", ["armftc", "rise"])
+def test_the_laws_integrals_are_the_sums_of_their_integrands(law):
+    """Each law's integral state is the rectangle-rule sum of its integrand over the earlier
+    control steps (ARM-FTC: the error e; RISE: (ks + 1) a2 e2 + b sign(e2), e2 its s),
+    rebuilt here from the logged rows. The run holds x exactly on its set-point, so that the
+    law's scratch next to its clock flag is exactly 0 from the second call on: a clock that
+    read its flag from there (one index off) would see every call as the first and never
+    integrate."""
+    import armftc
+    from armftc.controllers import RISEGains, make_controller
+
+    dt = 0.01
+    plant = armftc.make_plant("simplified", dt=dt)
+    ref = armftc.Constant((0.0, 0.5, 0.2, 0.0))
+    r = armftc.simulate(plant, make_controller(law), ref, 1.0, eta0=(0.0, 0.0, 0.0, 0.0))
+    e = r.e
+    assert np.all(e[:, 0] == 0.0) and np.all(np.abs(e[-1, 1:3]) > 0.0)
+    if law == "armftc":
+        integrand = e
+    else:
+        g = RISEGains()
+        s = r.telemetry["s"]
+        integrand = (g.ks + 1.0) * g.a2 * s + g.b * np.sign(s)
+    expect = np.zeros_like(integrand)
+    for k in range(1, len(expect)):
+        expect[k] = expect[k - 1] + dt * integrand[k - 1]
+    np.testing.assert_allclose(r.telemetry["integral"], expect, rtol=1e-12, atol=1e-15)
+    assert np.all(np.abs(expect[-1, 1:3]) > 1e-3)
