@@ -83,6 +83,19 @@ if not any(f is _MovedModules or type(f).__name__ == "_MovedModules" for f in
     __import__("sys").meta_path.append(_MovedModules)
 
 
+def _auvparams_preset(cls, name: str) -> AUVParams:
+    """Deprecated: ``armftc.preset(name).params``. The presets are one entry each in
+    :mod:`armftc.vehicles.presets` now; this keeps code written against the old name running
+    (attached here, above both floors, so that model/ imports nothing of vehicles/)."""
+    import warnings
+    warnings.warn("AUVParams.preset(name) is deprecated; use armftc.preset(name).params",
+                  DeprecationWarning, stacklevel=2)
+    return preset(name).params
+
+
+AUVParams.preset = classmethod(_auvparams_preset)
+
+
 def __getattr__(name: str):
     # Vehicle and Thrusters (like MujocoPlant) import mujoco's model compiler: only when
     # asked for, so that ``import armftc`` stays light.

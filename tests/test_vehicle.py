@@ -228,3 +228,13 @@ def test_every_preset_is_one_consistent_entry():
         else:
             assert spec.plant_options(factors).hold == vp.hold
     assert VEHICLES["paper"].params == AUVParams()
+
+
+def test_the_old_preset_name_still_gives_the_presets_parameters():
+    """Code written against AUVParams.preset keeps running, with a warning that names the new
+    call, and gets the very parameters of the preset's one entry."""
+    for name, vp in VEHICLES.items():
+        with pytest.warns(DeprecationWarning, match=r"armftc.preset\(name\).params"):
+            assert AUVParams.preset(name) is vp.params
+    with pytest.warns(DeprecationWarning), pytest.raises(ValueError, match="unknown vehicle"):
+        AUVParams.preset("nautilus")
