@@ -289,6 +289,26 @@ def test_a_crash_in_the_controller_keeps_the_old_recording_and_the_partial_one(t
     assert _left_over(tmp_path) == []
 
 
+@pytest.mark.slow
+def test_the_readmes_own_controller_runs_as_printed(tmp_path):
+    """The README's "your own controller" file, taken from README.md itself, flown by the
+    command printed under it: its telemetry exists only after reset(), as a user writes it."""
+    import re
+
+    from armftc.viz.recording import read_recording
+
+    readme = (ROOT / "README.md").read_text()
+    code = next(b for b in re.findall(r"```python\n(.*?)```", readme, re.S)
+                if b.startswith("# my_pd.py"))
+    (tmp_path / "my_pd.py").write_text(code)
+    assert "python scenarios/helix.py --controller ./my_pd.py:PD" in readme
+    r = _run("helix.py", "--controller", "./my_pd.py:PD", "--duration", "0.5", "--no-render",
+             "--quiet", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    e = read_recording(tmp_path / "helix.rrd")["controller/e"]
+    assert abs(e["times"][-1] - 0.49) < 1e-9 and e["rows"] == len(e["times"]) == 50
+
+
 # ----------------------------------------------------------------------------- campaigns
 @pytest.mark.slow
 def test_record_worst_writes_a_new_file_and_leaves_the_campaign_recording(campaign):

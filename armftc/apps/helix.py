@@ -200,6 +200,8 @@ def _main(argv: list[str] | None) -> int:
         eta0 = eta0 + np.random.default_rng(args.seed).normal(0.0, args.initial_noise, 4)
     control_dt = args.dt if args.control_dt is None else args.control_dt
     armftc.sim.runner.control_steps(control_dt, args.dt)  # validate before opening a recording
+    # a controller's telemetry exists once it is reset (the run resets it again)
+    controller.reset()
     telemetry = controller_telemetry(controller)
 
     import rerun as rr

@@ -252,6 +252,7 @@ def _replay(argv) -> int:
     # the recording goes to a temporary file, renamed over --save when the run has ended (a
     # run that fails is a result too); Ctrl-C or a crash leaves an existing file as it was
     with replacing(save) as tmp:
+        setup.controller.reset()    # its telemetry exists once it is reset
         rec = open_recording(tmp, blueprint=make_blueprint(
             telemetry=controller_telemetry(setup.controller), has_video=args.render,
             **effects_layout(setup.plant)))
