@@ -38,10 +38,10 @@ def _hold(value, vp):
     if value is None:
         return None
     if value == _PRESET_HOLD:
-        if vp.hold is None:
-            raise ValueError(f"--roll-pitch-hold: vehicle {vp.name!r} has no hold gains (it "
-                             "has no thrusters); give KP,KD")
-        return vp.hold
+        try:
+            return vp.hold_gains()
+        except ValueError as exc:
+            raise ValueError(f"--roll-pitch-hold: {exc}; give KP,KD") from None
     return _pair("--roll-pitch-hold", value)
 
 

@@ -252,12 +252,15 @@ class CampaignSpec:
         from armftc.vehicles.presets import preset
         cur = factors.get("current")
         vp = preset(factors.get("vehicle", "paper"))
-        if factors.get("roll_pitch_hold") and vp.hold is None:
-            raise ValueError(f"campaign spec: roll_pitch_hold: vehicle {vp.name!r} has no hold "
-                             "gains (it has no thrusters)")
+        hold = None
+        if factors.get("roll_pitch_hold"):
+            try:
+                hold = vp.hold_gains()
+            except ValueError as exc:
+                raise ValueError(f"campaign spec: roll_pitch_hold: {exc}") from None
         return PlantOptions(vehicle=vp.name,
                             actuators=factors.get("actuators", "ideal"),
-                            hold=vp.hold if factors.get("roll_pitch_hold") else None,
+                            hold=hold,
                             current=None if cur is None or not any(cur) else
                             tuple(float(v) for v in cur))
 

@@ -171,6 +171,7 @@ def closed_loop(span, plant, law, la, sig, out):
     no_s[:] = np.nan
     nnu = 6 if (plant_kind == PLANT_MUJOCO and nv == 6) else 4
     tail0 = n_rows // 2
+    limits = (reach_threshold, capsize_rad)
     tel_s = C_NU + nnu
     th_on = fx.th_on
     act, ctrl, ach, fx_tau_a, aux, cur = fx.act, fx.ctrl, fx.ach, fx.tau_a, fx.aux, fx.cur
@@ -271,8 +272,7 @@ def closed_loop(span, plant, law, la, sig, out):
             tau_a[i] = fx_tau_a[i]
         # row k is complete: its statistics count
         sv = cs[s_lo:s_lo + 4] if s_lo >= 0 else no_s
-        accumulate(acc, k, tail0, r_eta, eta, tau, tau_max, sv, rpy,
-                   (reach_threshold, capsize_rad), th_on, aux[0])
+        accumulate(acc, k, tail0, r_eta, eta, tau, tau_max, sv, rpy, limits, th_on, aux[0])
         accumulate_effort(acc, tau_a)
         if keep:
             row = rows[j - row0]

@@ -38,6 +38,12 @@ class VehiclePreset:
     hold: tuple[float, float] | None
     source: str
 
+    def hold_gains(self) -> tuple[float, float]:
+        """``hold``, or a ValueError where the vehicle has none (it has no thrusters)."""
+        if self.hold is None:
+            raise ValueError(f"vehicle {self.name!r} has no hold gains (it has no thrusters)")
+        return self.hold
+
 
 PAPER = VehiclePreset(
     name="paper",
