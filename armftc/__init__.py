@@ -24,7 +24,7 @@ from armftc.plants import Plant, SimplifiedPlant, make_plant, PLANTS
 from armftc.controllers import (ARMFTC, ARMFTCGains, Controller, KnownParameterFTC, RISE,
                                 RISEGains, State, make_controller)
 from armftc.model.regressor import known_phi, regressor
-from armftc.sim.runner import SimulationResult, simulate
+from armftc.sim.runner import RunOptions, SimulationResult, simulate
 from armftc.vehicles.presets import VEHICLES, VehiclePreset, preset
 
 __all__ = [
@@ -32,8 +32,8 @@ __all__ = [
     "make_disturbance", "SimulationDivergedError", "Plant", "SimplifiedPlant", "make_plant",
     "PLANTS", "Controller", "State", "ARMFTC", "ARMFTCGains", "KnownParameterFTC", "RISE",
     "RISEGains", "make_controller", "known_phi", "regressor", "SimulationResult", "simulate",
-    "Vehicle", "Thrusters", "Current", "SensorNoise", "PlantOptions", "make_vehicle_plant",
-    "VEHICLES", "VehiclePreset", "preset",
+    "RunOptions", "Vehicle", "Thrusters", "Current", "SensorNoise", "PlantOptions",
+    "make_vehicle_plant", "VEHICLES", "VehiclePreset", "preset",
 ]
 
 #: names imported on first use (module: names), see __getattr__

@@ -60,7 +60,8 @@ def floor_us(steps: int = 20000) -> tuple[float, float]:
 def single(plant: str, controller: str, duration: float, engine: str = "auto") -> float:
     """Microseconds per control step of simulate (the closed loop, no observers)."""
     p = armftc.make_plant(plant)
-    args = dict(disturbance=armftc.PaperDisturbance(), eta0=(0, 1, 0, 0), engine=engine)
+    args = dict(disturbance=armftc.PaperDisturbance(), eta0=(0, 1, 0, 0),
+                run=armftc.RunOptions(engine=engine))
     armftc.simulate(p, make_controller(controller), armftc.Helix(), 0.01, **args)  # compile
     t0 = time.perf_counter()
     r = armftc.simulate(p, make_controller(controller), armftc.Helix(), duration, **args)
@@ -74,7 +75,8 @@ def batch(n: int, threads: int, duration: float, plant: str = "mujoco") -> float
     runs = [BatchRun(make_controller("armftc"), disturbance=armftc.PaperDisturbance(),
                      params=dataclasses.replace(base, mass=base.mass * (1 + 0.1 * i / n)),
                      eta0=(0, 1, 0, 0)) for i in range(n)]
-    b = simulate_batch(plant, runs, duration, threads=threads, decimation=100)
+    b = simulate_batch(plant, runs, duration, threads=threads,
+                       run=armftc.RunOptions(decimation=100))
     return b.steps_per_second
 
 
@@ -85,7 +87,8 @@ def memory(n: int, duration: float, threads: int) -> None:
     runs = [BatchRun(make_controller("armftc"), disturbance=armftc.PaperDisturbance(),
                      params=dataclasses.replace(base, mass=base.mass * (1 + 0.1 * i / n)),
                      eta0=(0, 1, 0, 0)) for i in range(n)]
-    b = simulate_batch("mujoco", runs, duration, threads=threads, decimation=100)
+    b = simulate_batch("mujoco", runs, duration, threads=threads,
+                       run=armftc.RunOptions(decimation=100))
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     rows = sum(r.n for r in b.results)
     print(f"batch of {n} x {duration:g} s (ARM-FTC, 6-DOF, rows every 0.1 s): "

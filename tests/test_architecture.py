@@ -1,7 +1,8 @@
 """The package's plan holds: no import circles, nothing imported from a higher floor, the
 engine free of the rest of armftc (``tools/architecture.py``), and the checker itself finds
-a circle, a lazy import and a wide function when one is there. (The functions with more
-than 12 parameters it lists are not held to 0 here yet.)"""
+a circle, a lazy import and a wide function when one is there; no public function takes more
+than 12 parameters (``simulate``'s sampling, rows kept and thresholds travel as one
+``RunOptions``)."""
 
 import importlib.util
 import subprocess
@@ -26,6 +27,7 @@ def test_the_package_keeps_its_plan():
     assert "0 circles, 0 upward" in p.stdout
     assert "engine imports outside armftc.engine: none" in p.stdout
     assert "functions over 120 lines (outside the engine): 0" in p.stdout
+    assert "public functions with more than 12 parameters: 0" in p.stdout
 
 
 def test_the_checker_finds_circles_lazy_imports_and_wide_functions(tmp_path, monkeypatch):

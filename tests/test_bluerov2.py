@@ -303,7 +303,7 @@ def test_noise_is_reproducible_by_seed_and_has_its_statistics():
     def run(noise, engine="auto"):
         plant, _ = make_vehicle_plant("simplified", options=plant_opts)
         return armftc.simulate(plant, armftc.make_controller("armftc", plant.params), REF,
-                               5.0, sensor_noise=noise, engine=engine)
+                               5.0, sensor_noise=noise, run=armftc.RunOptions(engine=engine))
     a = run(SensorNoise(seed=1))
     b = run(SensorNoise(seed=1))
     c = run(SensorNoise(seed=2))
@@ -333,8 +333,8 @@ def test_compiled_and_python_loops_agree_with_every_effect(plant_name):
     for engine in ("auto", "python"):
         plant, _ = make_vehicle_plant(plant_name, options=opts)
         out.append(armftc.simulate(plant, armftc.make_controller("armftc", plant.params), REF,
-                                   1.0, sensor_noise=SensorNoise(seed=9), engine=engine,
-                                   decimation=7))
+                                   1.0, sensor_noise=SensorNoise(seed=9),
+                                   run=armftc.RunOptions(decimation=7, engine=engine)))
     a, b = out
     for f in ("eta", "tau_cmd", "tau_applied", "nu"):
         np.testing.assert_array_equal(getattr(a, f), getattr(b, f))

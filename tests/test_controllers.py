@@ -139,8 +139,8 @@ def test_user_controller_from_module(tmp_path, monkeypatch):
 
 def test_control_period_must_be_multiple_of_step():
     with pytest.raises(ValueError, match="integer multiple"):
-        _run(ARMFTC(), 1.0, None, control_dt=0.0015)
-    r = _run(ARMFTC(), 1.0, None, control_dt=0.005)
+        _run(ARMFTC(), 1.0, None, run=armftc.RunOptions(control_dt=0.0015))
+    r = _run(ARMFTC(), 1.0, None, run=armftc.RunOptions(control_dt=0.005))
     assert len(r.t) == 200 and r.t[1] == pytest.approx(0.005)
 
 

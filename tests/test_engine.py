@@ -61,7 +61,7 @@ def test_compiled_loop_equals_the_python_loop_bit_for_bit(plant, controller):
     the wrong time, a row written from the wrong buffer) shows as a differing bit."""
     pf, ps = armftc.make_plant(plant), armftc.make_plant(plant)
     fast = _run(pf, controller, 1.5)
-    slow = _run(ps, controller, 1.5, engine="python")
+    slow = _run(ps, controller, 1.5, run=armftc.RunOptions(engine="python"))
     assert fast.n == slow.n == 1500
     _same_rows(fast, slow)
     assert _metrics(fast) == _metrics(slow)
@@ -82,8 +82,9 @@ def test_compiled_set_point_regulation_without_disturbance_equals_the_python_loo
     runs = []
     for engine in ("auto", "python"):
         p = armftc.make_plant(plant)
-        runs.append(armftc.simulate(p, make_controller("armftc"), ref, 1.0, engine=engine,
-                                    disturbance=armftc.NoDisturbance(), eta0=(0, 0, 0, 0)))
+        runs.append(armftc.simulate(p, make_controller("armftc"), ref, 1.0,
+                                    disturbance=armftc.NoDisturbance(), eta0=(0, 0, 0, 0),
+                                    run=armftc.RunOptions(engine=engine)))
     _same_rows(*runs)
     np.testing.assert_array_equal(runs[0].eta_d, np.tile([0.5, -0.3, 0.2, 0.4], (1000, 1)))
     np.testing.assert_array_equal(runs[0].eta_d_dot, 0.0)
@@ -253,16 +254,16 @@ def test_metrics_and_rows_do_not_depend_on_decimation_or_window():
     of the full run."""
     full = _run("mujoco", "armftc", 3.0)
     for d in (7, 100):
-        r = _run("mujoco", "armftc", 3.0, decimation=d)
+        r = _run("mujoco", "armftc", 3.0, run=armftc.RunOptions(decimation=d))
         assert r.n == math.ceil(3000 / d) and r.decimation == d
         _same_rows(r, full, slice(None, None, d))
         assert _metrics(r) == _metrics(full)
-    w = _run("mujoco", "armftc", 3.0, window=250)
+    w = _run("mujoco", "armftc", 3.0, run=armftc.RunOptions(window=250))
     assert w.n == 3000 and w.offset > 0 and w.n - w.offset >= 250
     assert len(w.t) < 3000                                   # the arrays are bounded
     _same_rows(w, full, slice(w.offset, None))
     assert _metrics(w) == _metrics(full)
-    wd = _run("mujoco", "armftc", 3.0, window=40, decimation=10)
+    wd = _run("mujoco", "armftc", 3.0, run=armftc.RunOptions(decimation=10, window=40))
     _same_rows(wd, full, slice(10 * wd.offset, None, 10))
 
 
@@ -274,7 +275,7 @@ def test_online_metrics_equal_the_array_definition(controller, threshold):
     arrays (numpy's pairwise sums): two implementations of the same definitions, also at
     the reaching time's edge cases (below the threshold from the start: t0; above it at
     the end: None)."""
-    r = _run("mujoco", controller, 4.0, reach_threshold=threshold)
+    r = _run("mujoco", controller, 4.0, run=armftc.RunOptions(reach_threshold=threshold))
     ref = compute_metrics(r, wall_time=r.metrics["wall_time_s"], reach_threshold=threshold)
     assert r.metrics["reaching_time_s"] == {1e9: 0.0, 0.0: None}.get(
         threshold, r.metrics["reaching_time_s"])
@@ -292,7 +293,7 @@ def test_a_decimated_run_classifies_like_the_full_run():
     from the kept rows (a row every 0.1 s would see the capsize up to 0.1 s late)."""
     from armftc.sim.outcome import classify
     full = _run("mujoco", "armftc", 30.0)
-    dec = _run("mujoco", "armftc", 30.0, decimation=100)
+    dec = _run("mujoco", "armftc", 30.0, run=armftc.RunOptions(decimation=100))
     a, b = classify(full), classify(dec)
     assert a == b and a.kind == "capsized" and a.t == pytest.approx(27.408, abs=1e-9)
 
@@ -325,7 +326,8 @@ def test_a_users_compiled_controller_runs_in_the_compiled_loop():
     """examples/pd_controller.py: the compiled loop and the Python loop agree bit for bit,
     and the compiled run really is the compiled loop (it keeps the telemetry layout)."""
     PD = _pd()
-    fast, slow = _run("mujoco", PD(), 2.0), _run("mujoco", PD(), 2.0, engine="python")
+    fast = _run("mujoco", PD(), 2.0)
+    slow = _run("mujoco", PD(), 2.0, run=armftc.RunOptions(engine="python"))
     _same_rows(fast, slow)
     assert set(fast.telemetry) == {"s"}
     from armftc.sim.adapter import Fused
@@ -342,7 +344,7 @@ def test_a_diverging_rk4_plant_stops_with_the_time_and_state(engine):
     plant = armftc.make_plant("simplified", stiff, dt=0.05)
     with pytest.raises(SimulationDivergedError, match="non-finite state") as info:
         armftc.simulate(plant, make_controller("known"), armftc.Helix(), 5.0,
-                        eta0=(0, 1, 0, 0), engine=engine)
+                        eta0=(0, 1, 0, 0), run=armftc.RunOptions(engine=engine))
     assert info.value.t == pytest.approx(0.15)
 
 
@@ -376,7 +378,7 @@ def test_a_law_status_stops_the_run_with_its_number(engine):
     compiled loop as in the Python one, and the rows before it are kept."""
     keep = armftc.sim.runner.KeepResult()
     with pytest.raises(ValueError, match="status 7"):
-        _run("mujoco", _Refusing(), 1.0, engine=engine, observers=[keep])
+        _run("mujoco", _Refusing(), 1.0, run=armftc.RunOptions(engine=engine), observers=[keep])
     assert keep.result.n == 50 and keep.result.t[49] == pytest.approx(0.049)
 
 
@@ -489,14 +491,20 @@ def test_batch_runs_a_python_controller_through_the_fallback():
     (lambda: simulate_batch("mujoco", ["x"], 1.0), "BatchRun"),
     (lambda: simulate_batch("mujoco", _batch_runs(1), 1.0, threads=0), "threads"),
     (lambda: simulate_batch("mujoco", _batch_runs(1), -1.0), "duration"),
-    (lambda: simulate_batch("mujoco", _batch_runs(1), 1.0, control_dt=0.0015),
+    (lambda: simulate_batch("mujoco", _batch_runs(1), 1.0,
+                            run=armftc.RunOptions(control_dt=0.0015)),
      "integer multiple"),
     (lambda: simulate_batch("simplified", _batch_runs(1), 1.0,
                             options=PlantOptions(model="auv.xml")), "model"),
-    (lambda: _run("mujoco", "armftc", 1.0, engine="gpu"), "engine"),
-    (lambda: _run("mujoco", "armftc", 1.0, decimation=0), "decimation"),
-    (lambda: _run("mujoco", "armftc", 1.0, window=0), "window"),
-    (lambda: _run("mujoco", "armftc", 1.0, capsize_deg=0), "capsize_deg"),
+    (lambda: _run("mujoco", "armftc", 1.0, run=armftc.RunOptions(engine="gpu")), "engine"),
+    (lambda: _run("mujoco", "armftc", 1.0, run=armftc.RunOptions(decimation=0)), "decimation"),
+    (lambda: _run("mujoco", "armftc", 1.0, run=armftc.RunOptions(window=0)), "window"),
+    (lambda: _run("mujoco", "armftc", 1.0, run=armftc.RunOptions(capsize_deg=0)), "capsize_deg"),
+    (lambda: armftc.RunOptions(control_dt=-0.01), "control_dt"),
+    (lambda: armftc.RunOptions(control_dt=float("nan")), "control_dt"),
+    (lambda: armftc.RunOptions(reach_threshold=-0.1), "reach_threshold"),
+    (lambda: _run("mujoco", "armftc", 1.0, run={"decimation": 10}), "RunOptions"),
+    (lambda: simulate_batch("mujoco", _batch_runs(1), 1.0, run=10), "RunOptions"),
 ])
 def test_bad_engine_and_batch_arguments_are_value_errors(call, match):
     with pytest.raises(ValueError, match=match):

@@ -291,7 +291,7 @@ def test_forced_divergence_on_the_simplified_plant():
 
 def test_forced_roll_capsize_on_the_6dof_plant():
     r = armftc.simulate(armftc.make_plant("mujoco", dt=1e-3), _Push(), armftc.Constant(), 1.5,
-                        control_dt=0.01)
+                        run=armftc.RunOptions(control_dt=0.01))
     roll = r.rpy[:r.n, 0]
     first = int(np.nonzero(np.abs(roll) > LIMIT)[0][0])
     assert np.all(np.abs(r.rpy[:first, :2]) <= LIMIT)
@@ -305,7 +305,7 @@ def test_forced_roll_capsize_on_the_6dof_plant():
 def test_forced_pitch_capsize_on_the_6dof_plant():
     # surge and heave together: the Munk moment (Z_wdot - X_udot) u w pitches the vehicle.
     r = armftc.simulate(armftc.make_plant("mujoco", dt=1e-3), _Push((300.0, 0.0, 300.0, 0.0)),
-                        armftc.Constant(), 4.5, control_dt=0.01)
+                        armftc.Constant(), 4.5, run=armftc.RunOptions(control_dt=0.01))
     pitch = r.rpy[:r.n, 1]
     first = int(np.nonzero(np.abs(r.rpy[:r.n, :2]) > LIMIT)[0][0])
     out = classify(r)

@@ -11,7 +11,7 @@ from armftc.controllers import KnownParameterFTC
 
 def _gap(dt):
     runs = [armftc.simulate(armftc.make_plant(name, dt=dt), KnownParameterFTC(), armftc.Helix(),
-                            10.0, eta0=(0.0, 1.0, 0.0, 0.0), control_dt=1e-3)
+                            10.0, eta0=(0.0, 1.0, 0.0, 0.0), run=armftc.RunOptions(control_dt=1e-3))
             for name in ("simplified", "mujoco-4dof")]
     return np.abs(runs[0].eta - runs[1].eta).max()
 

@@ -53,7 +53,7 @@ def _record(path, *, noise, options=OPTIONS, plant_name="mujoco", decimation=1,
     try:
         result = armftc.simulate(plant, controller, preset(VEHICLE).helix, DURATION,
                                  eta0=np.array([0.0, 1.0, 0.0, 0.0]), sensor_noise=noise,
-                                 decimation=decimation, window=window,
+                                 run=armftc.RunOptions(decimation=decimation, window=window),
                                  observers=[RerunLogger(vehicle=vehicle, chunk_rows=chunk_rows,
                                                         decimation=logger_decimation)],
                                  recording=rec)

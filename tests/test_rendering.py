@@ -68,7 +68,8 @@ class Bomb:
 
 def _simulate(duration, observers, control_dt=0.01, recording=None):
     return armftc.simulate(armftc.SimplifiedPlant(dt=1e-3), PD(), armftc.Helix(), duration,
-                           control_dt=control_dt, observers=observers, recording=recording)
+                           observers=observers, recording=recording,
+                           run=armftc.RunOptions(control_dt=control_dt))
 
 
 def red_hull_model(path: Path) -> Path:

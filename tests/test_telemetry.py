@@ -128,7 +128,7 @@ def test_both_loops_fill_one_row_layout():
     into the wrong columns, or reshaped in the wrong order, shows."""
     from armftc.engine.loop import columns
 
-    py = _run(Matrix(), duration=0.05, control_dt=0.01)
+    py = _run(Matrix(), duration=0.05, run=armftc.RunOptions(control_dt=0.01))
     fast = armftc.simulate(armftc.make_plant("simplified"), ARMFTC(), armftc.Helix(), 0.05)
     for r in (py, fast):
         rows = r.t.base
@@ -146,7 +146,7 @@ def test_both_loops_fill_one_row_layout():
 
 
 def test_reaching_time_is_read_from_the_telemetry_s():
-    r = _run(Decaying(), duration=4.0, control_dt=0.01)
+    r = _run(Decaying(), duration=4.0, run=armftc.RunOptions(control_dt=0.01))
     # exp(-t) <= 0.05 from t = ln 20 = 2.996 s on: the first control instant after it, 3.00
     assert r.metrics["reaching_time_s"] == pytest.approx(3.0)
     assert r.telemetry["clock"].shape == (400,)

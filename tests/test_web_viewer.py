@@ -66,7 +66,8 @@ def _record(path: Path) -> Path:
     frames = FrameRenderer(rate=10, width=W, height=H, workers=0, required=True)
     try:
         armftc.simulate(armftc.SimplifiedPlant(dt=1e-3), controller, armftc.Helix(), 3.0,
-                        control_dt=0.01, observers=[RerunLogger(), frames], recording=rec)
+                        observers=[RerunLogger(), frames], recording=rec,
+                        run=armftc.RunOptions(control_dt=0.01))
     finally:
         frames.close()
         rec.disconnect()

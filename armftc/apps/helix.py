@@ -313,10 +313,11 @@ def _fly(args, run, target, outputs, rec) -> int:
     interrupted, diverged = False, None
     try:
         result = armftc.simulate(plant, controller, run.reference, args.duration,
-                                 disturbance=run.disturbance, control_dt=run.control_dt,
+                                 disturbance=run.disturbance, sensor_noise=noise,
                                  eta0=run.eta0, observers=observers, recording=rec,
-                                 decimation=args.decimation, window=WINDOW_ROWS,
-                                 sensor_noise=noise)
+                                 run=armftc.RunOptions(control_dt=run.control_dt,
+                                                       decimation=args.decimation,
+                                                       window=WINDOW_ROWS))
     except armftc.SimulationDivergedError as exc:
         diverged = exc
     except OSError as exc:        # the recording's writer failed (a full disk): name the file

@@ -259,9 +259,10 @@ def _replay(argv) -> int:
         try:
             result = armftc.simulate(setup.plant, setup.controller, setup.reference,
                                      spec.duration, disturbance=setup.disturbance,
-                                     control_dt=spec.control_dt, eta0=setup.eta0,
-                                     observers=observers, recording=rec,
-                                     reach_threshold=spec.reach_threshold)
+                                     eta0=setup.eta0, observers=observers, recording=rec,
+                                     run=armftc.RunOptions(
+                                         control_dt=spec.control_dt,
+                                         reach_threshold=spec.reach_threshold))
         except Exception as exc:  # noqa: BLE001 - the run's own failure, reported below
             error, result = exc, keep.result
         finally:

@@ -89,8 +89,9 @@ def warm_up(verbose: bool = True) -> float:
             plant, _ = make_vehicle_plant(plant_name, params, dt=1e-3, options=PlantOptions(
                 vehicle=vehicle, actuators=actuators, current=(0.1, 0.0, 0.0)))
             armftc.simulate(plant, make_controller(law, params), armftc.Helix(), 0.01,
-                            disturbance=armftc.PaperDisturbance(), engine=engine,
-                            sensor_noise=armftc.SensorNoise())
+                            disturbance=armftc.PaperDisturbance(),
+                            sensor_noise=armftc.SensorNoise(),
+                            run=armftc.RunOptions(engine=engine))
             if verbose:
                 print(f"  {vehicle:<15} {actuators:<9} {plant_name:<12} {law:<7} "
                       f"{'compiled' if engine == 'auto' else 'python'} loop: "

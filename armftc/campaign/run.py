@@ -150,6 +150,7 @@ def run_chunk(spec: CampaignSpec, indices, *, threads: int = 1) -> list[dict]:
     diverges or raises is a row with that outcome (KeyboardInterrupt and SystemExit still
     propagate)."""
     from armftc.sim.batch import BatchRun, simulate_batch
+    from armftc.sim.runner import RunOptions
 
     rows, groups = {}, {}
     for index in indices:
@@ -169,10 +170,10 @@ def run_chunk(spec: CampaignSpec, indices, *, threads: int = 1) -> list[dict]:
         batch = simulate_batch(
             plant, [BatchRun(s.controller, s.reference, s.disturbance, s.drawn.params, s.eta0)
                     for _, _, s, _ in items],
-            spec.duration, dt=spec.dt, control_dt=spec.control_dt, threads=threads,
-            options=options,
-            decimation=decimation_of(spec), reach_threshold=spec.reach_threshold,
-            capsize_deg=spec.thresholds().capsize_deg)
+            spec.duration, dt=spec.dt, threads=threads, options=options,
+            run=RunOptions(control_dt=spec.control_dt, decimation=decimation_of(spec),
+                           reach_threshold=spec.reach_threshold,
+                           capsize_deg=spec.thresholds().capsize_deg))
         for (index, row, setup, setup_s), result, error in zip(items, batch.results,
                                                                batch.errors):
             wall = setup_s + (0.0 if result is None else result.timings.get("total", 0.0))

@@ -3,7 +3,8 @@ vehicle parameters, controller, reference, disturbance and initial state, on a p
 threads, and returns one :class:`~armftc.SimulationResult` (with its metrics) per vehicle.
 
     runs = [BatchRun(ARMFTC(nominal), params=drawn[i], eta0=(0, 1, 0, 0)) for i in range(N)]
-    batch = simulate_batch("mujoco", runs, duration=60.0, threads=2, decimation=100)
+    batch = simulate_batch("mujoco", runs, duration=60.0, threads=2,
+                           run=RunOptions(decimation=100))
     batch.results[i].metrics["rms_error"], batch.errors[i], batch.steps_per_second
 
 How it runs. Vehicles do not interact, so the batch advances each vehicle over its whole
@@ -115,16 +116,16 @@ def _plant_factory(plant: str, params: AUVParams, dt: float, options=None):
 
 def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
                    params: AUVParams | None = None, dt: float = 1e-3,
-                   control_dt: float | None = None, threads: int | None = None,
-                   decimation: int = 1, reach_threshold: float = 0.05,
-                   capsize_deg: float = 60.0, progress=None, options=None) -> BatchResult:
+                   threads: int | None = None, run=None, progress=None,
+                   options=None) -> BatchResult:
     """Run every vehicle of ``runs`` for ``duration`` seconds (module docstring).
 
     Args:
       plant: one of :data:`PLANTS`.
       runs: the vehicles (:class:`BatchRun`).
-      duration, control_dt, decimation, reach_threshold, capsize_deg: as
-        :func:`armftc.simulate`, the same for all.
+      duration, run: as :func:`armftc.simulate` (``run`` an
+        :class:`armftc.sim.runner.RunOptions`: control period, rows kept, thresholds), the
+        same for all.
       params: the vehicle of runs without their own (default the paper's).
       dt: plant step.
       threads: worker threads (None: every core this process may use).
@@ -137,7 +138,7 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
     Raises ValueError for bad arguments (before anything runs); a vehicle's own failure
     is reported in ``errors`` instead.
     """
-    from armftc.sim.runner import control_steps, simulate
+    from armftc.sim.runner import RunOptions, control_steps, simulate
 
     if plant not in PLANTS:
         raise ValueError(f"unknown plant {plant!r}; expected one of {', '.join(PLANTS)}")
@@ -148,6 +149,11 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
         if not isinstance(r, BatchRun):
             raise ValueError(f"runs[{i}]: expected a BatchRun, got {type(r).__name__}")
     threads = min(_check_threads(threads), len(runs))
+    if run is None:
+        run = RunOptions()
+    elif not isinstance(run, RunOptions):
+        raise ValueError(f"run: expected an armftc.RunOptions or None, got "
+                         f"{type(run).__name__}")
     if params is None:
         from armftc.vehicles.presets import preset
         base = preset(getattr(options, "vehicle", "paper")).params
@@ -162,7 +168,7 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
     get_plant = _plant_factory(plant, base, dt, options)
     # arguments that simulate would reject are rejected once, before any thread starts
     probe = get_plant(base)
-    control_steps(probe.dt if control_dt is None else control_dt, probe.dt)
+    control_steps(probe.dt if run.control_dt is None else run.control_dt, probe.dt)
     if not isinstance(duration, (int, float)) or not math.isfinite(duration) or duration <= 0:
         raise ValueError(f"duration: expected a finite number of seconds > 0, got {duration!r}")
 
@@ -185,10 +191,8 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
             try:
                 p = get_plant(base if r.params is None else r.params)
                 simulate(p, r.controller, r.reference, duration,
-                                disturbance=r.disturbance, control_dt=control_dt,
-                                eta0=r.eta0, nu0=r.nu0, observers=[keep],
-                                reach_threshold=reach_threshold, decimation=decimation,
-                                capsize_deg=capsize_deg, sensor_noise=r.sensor_noise)
+                         disturbance=r.disturbance, sensor_noise=r.sensor_noise,
+                         eta0=r.eta0, nu0=r.nu0, observers=[keep], run=run)
             except Exception as exc:  # noqa: BLE001 - a vehicle's failure is its own
                 errors[i] = exc
             results[i] = keep.result

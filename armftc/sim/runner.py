@@ -45,8 +45,8 @@ from armftc.errors import SimulationDivergedError
 from armftc.plants.base import Plant
 from armftc.model.references import Reference
 
-__all__ = ["SimulationResult", "Observer", "simulate", "control_steps", "controller_telemetry",
-           "KeepResult"]
+__all__ = ["SimulationResult", "Observer", "RunOptions", "simulate", "control_steps",
+           "controller_telemetry", "KeepResult"]
 
 
 class Observer(Protocol):
@@ -94,7 +94,7 @@ class SimulationResult:
     #: ``steps`` done, ``capsize_row``, ``capsize_t`` and ``capsize_rp`` for
     #: ``capsize_deg``; {} until the run ends.
     online: dict = dataclasses.field(default_factory=dict)
-    #: Row index of the first row the arrays hold: 0, unless ``simulate(window=...)``
+    #: Row index of the first row the arrays hold: 0, unless ``RunOptions(window=...)``
     #: kept only the latest rows (then row j is at index j - offset).
     offset: int = 0
     #: Series of the real-vehicle effects present in the run (armftc.sim.adapter.extra_widths):
@@ -233,9 +233,65 @@ ENGINES = ("auto", "python")
 CHUNK_STEPS = 1000
 
 
-def _check_arguments(duration, controller, recording, engine, decimation, window,
-                     capsize_deg, sensor_noise) -> int:
-    """simulate's checks of its arguments, before anything runs; returns the decimation."""
+@dataclasses.dataclass(frozen=True)
+class RunOptions:
+    """How a run is sampled, kept and measured, the same for :func:`simulate` and
+    :func:`armftc.sim.batch.simulate_batch`: nothing here is the vehicle, the law or the
+    water.
+
+    Attributes:
+      control_dt: control period in s (None: the plant step); an integer multiple of it.
+      decimation: keep every n-th control step in the result (row j is step j n), so that a
+        long run's memory stays bounded. The metrics see every step whatever n: they are
+        summed as the run goes (:func:`armftc.sim.metrics.online_metrics`), so they do not
+        depend on n, nor on the engine.
+      window: keep only the latest rows, at least this many (None: all): memory no longer
+        grows with the duration. Row j is then at index j - ``result.offset``, and observers
+        must read each row within ``window`` rows of its filling (the Rerun logger and the
+        renderer do).
+      engine: "auto" runs the compiled loop (:mod:`armftc.engine.loop`) when the plant, the
+        controller, the reference and the disturbance are all armftc's own, and the Python
+        loop otherwise; "python" always runs the Python loop (same answers, slower).
+      reach_threshold: ||s|| level that defines the reaching time metric.
+      capsize_deg: roll or pitch limit whose first crossing the online statistics keep
+        (``result.online``), for :func:`armftc.sim.outcome.classify` of a decimated result.
+    """
+
+    control_dt: float | None = None
+    decimation: int = 1
+    window: int | None = None
+    engine: str = "auto"
+    reach_threshold: float = 0.05
+    capsize_deg: float = 60.0
+
+    def __post_init__(self):
+        if self.control_dt is not None and (
+                isinstance(self.control_dt, bool)
+                or not isinstance(self.control_dt, (int, float, np.floating))
+                or not math.isfinite(self.control_dt) or self.control_dt <= 0):
+            raise ValueError(f"control_dt: expected a finite number of seconds > 0 or None, "
+                             f"got {self.control_dt!r}")
+        object.__setattr__(self, "decimation", _check_decimation(self.decimation))
+        w = self.window
+        if w is not None and (isinstance(w, bool) or not isinstance(w, (int, np.integer))
+                              or w < 1):
+            raise ValueError(f"window: expected an integer number of rows >= 1 or None, got "
+                             f"{w!r}")
+        if self.engine not in ENGINES:
+            raise ValueError(f"engine: expected one of {', '.join(ENGINES)}, got "
+                             f"{self.engine!r}")
+        r = self.reach_threshold
+        if isinstance(r, bool) or not isinstance(r, (int, float, np.floating)) \
+                or not math.isfinite(r) or r < 0:
+            raise ValueError(f"reach_threshold: expected a finite ||s|| level >= 0, got {r!r}")
+        c = self.capsize_deg
+        if isinstance(c, bool) or not isinstance(c, (int, float, np.floating)) \
+                or not 0 < c <= 180:
+            raise ValueError(f"capsize_deg: expected degrees in (0, 180], got {c!r}")
+
+
+def _check_arguments(duration, controller, recording, run, sensor_noise) -> RunOptions:
+    """simulate's checks of its arguments, before anything runs; returns the run options."""
     if not isinstance(duration, (int, float)) or not math.isfinite(duration) or duration <= 0:
         raise ValueError(f"duration: expected a finite number of seconds > 0, got {duration!r}")
     if not callable(controller) or not hasattr(controller, "reset"):
@@ -246,20 +302,16 @@ def _check_arguments(duration, controller, recording, engine, decimation, window
         if not isinstance(recording, rr.RecordingStream):
             raise ValueError(f"recording: expected a rerun.RecordingStream or None, got "
                              f"{type(recording).__name__}")
-    if engine not in ENGINES:
-        raise ValueError(f"engine: expected one of {', '.join(ENGINES)}, got {engine!r}")
-    decimation = _check_decimation(decimation)
-    if window is not None and (isinstance(window, bool) or not isinstance(
-            window, (int, np.integer)) or window < 1):
-        raise ValueError(f"window: expected an integer number of rows >= 1 or None, got "
-                         f"{window!r}")
-    if not isinstance(capsize_deg, (int, float)) or not 0 < capsize_deg <= 180:
-        raise ValueError(f"capsize_deg: expected degrees in (0, 180], got {capsize_deg!r}")
+    if run is None:
+        run = RunOptions()
+    elif not isinstance(run, RunOptions):
+        raise ValueError(f"run: expected an armftc.RunOptions or None, got "
+                         f"{type(run).__name__}")
     from armftc.model.environment import SensorNoise
     if sensor_noise is not None and not isinstance(sensor_noise, SensorNoise):
         raise ValueError(f"sensor_noise: expected None or armftc.model.environment.SensorNoise, got "
                          f"{type(sensor_noise).__name__}")
-    return decimation
+    return run
 
 
 def _new_result(plant, controller, fused, n_rows, decimation, window, control_dt, duration,
@@ -292,12 +344,10 @@ def _new_result(plant, controller, fused, n_rows, decimation, window, control_dt
 
 
 def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
-             disturbance: Disturbance | None = None, control_dt: float | None = None,
+             disturbance: Disturbance | None = None, sensor_noise=None,
              eta0=None, nu0=None, reset: bool = True,
-             observers: Sequence[Observer] = (), reach_threshold: float = 0.05,
-             recording=None, decimation: int = 1, engine: str = "auto",
-             capsize_deg: float = 60.0, window: int | None = None,
-             sensor_noise=None) -> SimulationResult:
+             observers: Sequence[Observer] = (), recording=None,
+             run: RunOptions | None = None) -> SimulationResult:
     """Run the closed loop for ``duration`` seconds and return the time series and metrics.
 
     Args:
@@ -306,38 +356,26 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
       reference: callable ``reference(t) -> ReferenceSample``.
       duration: simulated seconds, > 0.
       disturbance: if given, installed on the plant (``plant.disturbance``) for this run.
-      control_dt: control period (default: the plant step); an integer multiple of it.
-      eta0, nu0: initial state passed to ``plant.reset`` when ``reset`` is true
-        (default eta0 = reference(0) pose).
-      observers: see the module docstring.
-      recording: the Rerun stream handed to each observer's ``on_start`` (None: observers
-        that log use the global recording, or none).
-      reach_threshold: ||s|| level that defines the reaching time metric.
-      decimation: keep every n-th control step in the result (row j is step j n), so that a
-        long run's memory stays bounded. The metrics see every step whatever n: they are
-        summed as the run goes (:func:`armftc.sim.metrics.online_metrics`), so they do not
-        depend on n, nor on the engine.
-      engine: "auto" runs the compiled loop (:mod:`armftc.engine.loop`) when the plant, the
-        controller, the reference and the disturbance are all armftc's own, and the Python
-        loop otherwise; "python" always runs the Python loop (same answers, slower).
-      capsize_deg: roll or pitch limit whose first crossing the online statistics keep
-        (``result.online``), for :func:`armftc.sim.outcome.classify` of a decimated result.
-      window: keep only the latest rows, at least this many (None: all): memory no
-        longer grows with the duration. Row j is then at index j - ``result.offset``, and
-        observers must read each row within ``window`` rows of its filling (the Rerun
-        logger and the renderer do).
       sensor_noise: an :class:`armftc.model.environment.SensorNoise`: the controller receives
         the state with its seeded noise and biases (drawn once per control step); the
         metrics and the rows keep the true state, and ``result.extras["seen_eta"]`` what
         the controller saw. None: the true state.
+      eta0, nu0: initial state passed to ``plant.reset`` when ``reset`` is true
+        (default eta0 = reference(0) pose); ``reset=False`` goes on from the plant's state.
+      observers: see the module docstring.
+      recording: the Rerun stream handed to each observer's ``on_start`` (None: observers
+        that log use the global recording, or none).
+      run: a :class:`RunOptions`: the control period, the rows kept (decimation, window),
+        the engine, the metrics' thresholds (None: the defaults).
 
     Raises:
       ValueError: bad arguments.
       SimulationDivergedError: non-finite state or command (after observers were closed).
     """
-    decimation = _check_arguments(duration, controller, recording, engine, decimation, window,
-                                  capsize_deg, sensor_noise)
-    control_dt = plant.dt if control_dt is None else control_dt
+    run = _check_arguments(duration, controller, recording, run, sensor_noise)
+    decimation, window = run.decimation, run.window
+    reach_threshold, capsize_deg = run.reach_threshold, run.capsize_deg
+    control_dt = plant.dt if run.control_dt is None else run.control_dt
     substeps = control_steps(control_dt, plant.dt)
     n_rows = int(round(duration / control_dt))
     if n_rows < 1:
@@ -351,7 +389,7 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
 
     from armftc.engine.loop import new_acc
     from armftc.sim.adapter import Fused
-    fused = (Fused.build(plant, controller, reference, sensor_noise) if engine == "auto"
+    fused = (Fused.build(plant, controller, reference, sensor_noise) if run.engine == "auto"
              else None)
     result, rows, n_kept = _new_result(plant, controller, fused, n_rows, decimation, window,
                                        control_dt, duration, sensor_noise)
