@@ -38,6 +38,7 @@ FLOORS = (
     ("sim", ("armftc.sim",)),
     ("viz", ("armftc.viz",)),
     ("campaign", ("armftc.campaign",)),
+    ("tune", ("armftc.tune",)),
     ("api", ("armftc",)),                # the package's own namespace: what users import
     ("apps", ("armftc.apps",)),
 )

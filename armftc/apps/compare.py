@@ -3,6 +3,7 @@
     armftc-compare                       # 3 controllers x 3 plants, 60 s
     armftc-compare --plants simplified mujoco --controllers armftc rise
     armftc-compare --json grid.json --jobs 2
+    armftc-compare --gains tuned/best_gains.toml     # a tuned controller against the others
     armftc-compare --vehicles bluerov2-heavy --actuators ideal thrusters \
                    --currents 0,0,0 0.2,0,0 --roll-pitch-hold
 
@@ -50,6 +51,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--roll-pitch-hold", action="store_true",
                         help="with thrusters: hold roll and pitch level (PD, "
                              "the vehicle preset's gains)")
+    parser.add_argument("--gains", type=Path, default=None, metavar="FILE",
+                        help="gains of the controllers that have a [gains.<controller>] "
+                             "table in this TOML file (armftc-tune's best_gains.toml); the "
+                             "others keep their defaults")
     parser.add_argument("--jobs", type=positive_int, default=min(4, os.cpu_count() or 1))
     parser.add_argument("--json", type=Path, default=None, help="write all metrics here")
     parser.add_argument("--markdown", action="store_true",
@@ -58,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from armftc.campaign.execute import run_campaign
     from armftc.campaign.spec import CampaignSpec
-    from armftc.controllers import make_controller
+    from armftc.controllers import make_controller, read_gains_file
     from armftc.apps.warmup import compile_notice
     from armftc.model.environment import parse_current
     from armftc.sim.metrics import format_markdown, format_table
@@ -71,6 +76,11 @@ def main(argv: list[str] | None = None) -> int:
             make_controller(name)
         except ValueError as exc:
             raise ValueError(f"--controllers: {exc}") from None
+    gains = {} if args.gains is None else read_gains_file(args.gains)
+    unused = sorted(set(gains) - set(args.controllers))
+    if unused:
+        raise ValueError(f"--gains {args.gains}: a [gains.{unused[0]}] table for a controller "
+                         f"not compared (--controllers {' '.join(args.controllers)})")
     if args.roll_pitch_hold and args.actuators != ["thrusters"]:
         raise ValueError("--roll-pitch-hold acts through the thrusters: use --actuators "
                          "thrusters")
@@ -86,7 +96,8 @@ def main(argv: list[str] | None = None) -> int:
                                   "roll_pitch_hold": [bool(args.roll_pitch_hold)],
                                   "current": currents, "plant": args.plants,
                                   "controller": args.controllers,
-                                  "disturbance": [disturbances[vehicle]]})
+                                  "disturbance": [disturbances[vehicle]]},
+                            gains=gains)
         result = run_campaign(spec, None, workers=args.jobs, chunk_runs=1)
         for r in result.rows:
             m = json.loads(r["metrics_json"])
@@ -99,6 +110,8 @@ def main(argv: list[str] | None = None) -> int:
         groups.setdefault((m["vehicle"], m["actuators"], str(m["current"])), []).append(m)
     for (vehicle, actuators, current), group in groups.items():
         hold = ", roll/pitch hold" if args.roll_pitch_hold else ""
+        if gains:
+            hold += f", gains of {', '.join(sorted(gains))} from {args.gains}"
         title = (f"{vehicle}: helix, {args.duration:g} s, disturbance {disturbances[vehicle]}, "
                  f"{actuators} actuators{hold}, current {current} m/s, dt {args.dt:g} s")
         if args.markdown:

@@ -33,6 +33,21 @@ from armftc.apps.cli import nonnegative_float, nonnegative_int, positive_float, 
 _PRESET_HOLD = "preset"
 
 
+def _gains(controller: str, path, overrides) -> dict:
+    """The controller's gains: the [gains.<controller>] table of ``--gains FILE``, then each
+    ``--gain NAME=VALUE`` on top."""
+    from armftc.controllers import apply_gains, parse_gains, read_gains_file
+    changes = {}
+    if path is not None:
+        tables = read_gains_file(path)
+        if controller not in tables:
+            raise ValueError(f"--gains {path}: no [gains.{controller}] table (it has: "
+                             f"{', '.join(sorted(tables))})")
+        changes.update(tables[controller])
+    changes.update(parse_gains(overrides))
+    return apply_gains(controller, changes)
+
+
 def _hold(value, vp):
     """The hold gains of ``--roll-pitch-hold``: None (off), the preset's, or KP,KD."""
     if value is None:
@@ -84,7 +99,11 @@ def build_parser() -> argparse.ArgumentParser:
                              "(default: armftc)")
     parser.add_argument("--gain", action="append", default=[], metavar="NAME=VALUE",
                         help="override a controller gain, repeatable: --gain psi_gain=0.05 "
-                             "--gain K1=8,8,8,10 (fields of ARMFTCGains / RISEGains)")
+                             "--gain K1=8,8,8,10 --gain 'K2[3]=4' (fields of ARMFTCGains / "
+                             "RISEGains), on top of --gains")
+    parser.add_argument("--gains", type=Path, default=None, metavar="FILE",
+                        help="the controller's gains from a TOML file with a "
+                             "[gains.<controller>] table (armftc-tune's best_gains.toml)")
     parser.add_argument("--duration", type=positive_float, default=60.0,
                         help="simulated seconds (default 60)")
     parser.add_argument("--dt", type=positive_float, default=1e-3,
@@ -167,7 +186,7 @@ def _main(argv: list[str] | None) -> int:
     import numpy as np
 
     import armftc
-    from armftc.controllers import make_controller, parse_gains
+    from armftc.controllers import make_controller
     from armftc.sim.runner import controller_telemetry
 
     from armftc.model.environment import parse_current, parse_sensor_noise
@@ -192,7 +211,8 @@ def _main(argv: list[str] | None) -> int:
         parse_sensor_noise(args.sensor_noise).with_seed(args.seed)
     # One vehicle, for the plant, the recording's hull and the frames.
     plant, vehicle = make_vehicle_plant(args.plant, params, dt=args.dt, options=options)
-    controller = make_controller(args.controller, params, gains=parse_gains(args.gain))
+    controller = make_controller(args.controller, params,
+                                 gains=_gains(args.controller, args.gains, args.gain))
     reference = vp.helix
     disturbance = armftc.make_disturbance(args.disturbance)
     eta0 = np.array([0.0, 1.0, 0.0, 0.0])  # the paper's initial pose

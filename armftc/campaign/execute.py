@@ -81,7 +81,7 @@ def _schema(spec: CampaignSpec):
     import pyarrow as pa
     types = {"run": pa.int64(), "point": pa.int64(), "draw": pa.int64(),
              "outcome": pa.string(), "outcome_detail": pa.string(), "error": pa.string(),
-             "metrics_json": pa.string(), "completed": pa.bool_(),
+             "metrics_json": pa.string(), "gains_json": pa.string(), "completed": pa.bool_(),
              "path_xyz": pa.list_(pa.float64())}
     fields = []
     for name in row_columns(spec):
@@ -196,7 +196,8 @@ def _died_row(spec_dict: dict, index: int, tries: int) -> dict:
     row = {c: math.nan for c in row_columns(spec)}
     row.update(run=index, point=run.point, draw=run.draw, outcome="error",
                outcome_detail=f"the worker process died {tries} times on this chunk",
-               error="worker died", completed=False, metrics_json="{}", path_xyz=[])
+               error="worker died", completed=False, metrics_json="{}", gains_json="{}",
+               path_xyz=[])
     row.update({f"factor_{k}": v for k, v in run.factors.items()})
     return row
 

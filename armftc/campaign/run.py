@@ -13,8 +13,8 @@ import numpy as np
 from armftc.campaign.spec import CampaignSpec, RunSpec
 from armftc.sim.runner import KeepResult
 
-__all__ = ["RunSetup", "build_run", "run_one", "run_chunk", "KeepResult", "row_columns",
-           "METRIC_COLUMNS", "WALL_KEYS", "decimation_of"]
+__all__ = ["RunSetup", "build_run", "run_one", "run_chunk", "run_many", "KeepResult",
+           "row_columns", "METRIC_COLUMNS", "WALL_KEYS", "decimation_of"]
 
 _AXES = ("x", "y", "z", "psi")
 _THRUST = ("X", "Y", "Z", "N")
@@ -50,7 +50,6 @@ def build_run(spec: CampaignSpec, index: int, *, plant: bool = True) -> RunSetup
     """Plant, controller, reference, disturbance and initial pose of run ``index``
     (``plant=False``: without building the plant and its vehicle, for a batch, which
     simulates ``drawn.params`` on a plant of its own)."""
-    from armftc.controllers import make_controller
     from armftc.model.disturbances import PaperDisturbance, make_disturbance
 
     run = spec.run(index)
@@ -68,7 +67,7 @@ def build_run(spec: CampaignSpec, index: int, *, plant: bool = True) -> RunSetup
         # the vehicle also for the simplified plant: the recording and the frames draw it
         plant, vehicle = make_vehicle_plant(plant_name, drawn.params, dt=spec.dt,
                                             options=spec.plant_options(f))
-    controller = make_controller(f["controller"], nominal)   # designed on the nominal vehicle
+    controller = spec.controller(f, nominal)   # designed on the nominal vehicle, its gains
     disturbance = make_disturbance(f.get("disturbance", "paper"))
     if isinstance(disturbance, PaperDisturbance) and drawn.disturbance_scale != 1.0:
         disturbance = dataclasses.replace(disturbance, amplitude=tuple(
@@ -111,7 +110,7 @@ def row_columns(spec: CampaignSpec) -> list[str]:
     return (["run", "point", "draw"] + [f"factor_{k}" for k in spec.factor_names]
             + [f"drawn_{k}" for k in drawn] + METRIC_COLUMNS
             + ["outcome", "outcome_t_s", "outcome_detail", "completed", "error",
-               "run_wall_s", "metrics_json", "path_xyz"])
+               "run_wall_s", "metrics_json", "gains_json", "path_xyz"])
 
 
 def _drawn_values(spec: CampaignSpec) -> tuple[str, ...]:
@@ -149,39 +148,58 @@ def run_chunk(spec: CampaignSpec, indices, *, threads: int = 1) -> list[dict]:
     batch per plant (:func:`armftc.sim.batch.simulate_batch` on ``threads`` threads). A run that
     diverges or raises is a row with that outcome (KeyboardInterrupt and SystemExit still
     propagate)."""
+    return run_many([(spec, indices)], threads=threads)[0]
+
+
+def run_many(jobs, *, threads: int = 1, timing: dict | None = None) -> list[list[dict]]:
+    """:func:`run_chunk` of several specs at once: ``jobs`` is a list of (spec, indices)
+    (e.g. one spec per candidate gain set of a tuning generation), and all their runs that
+    share a plant, its options and the sampling go into one batch, so that the threads stay
+    busy across specs. Returns the rows of each job, in its order; each row is the row
+    :func:`run_chunk` gives. ``timing`` (a dict), if given, gets "batch_s": the wall
+    seconds spent inside the batches."""
     from armftc.sim.batch import BatchRun, simulate_batch
     from armftc.sim.runner import RunOptions
 
-    rows, groups = {}, {}
-    for index in indices:
-        c0 = time.perf_counter()
-        run = spec.run(index)
-        row = {"run": index, "point": run.point, "draw": run.draw}
-        row.update({f"factor_{k}": _factor_value(v) for k, v in run.factors.items()})
-        try:
-            setup = build_run(spec, index, plant=False)
-        except Exception as exc:  # noqa: BLE001 - a failed run is a row, not the campaign's end
-            rows[index] = _finish_row(spec, row, None, exc, None, time.perf_counter() - c0)
-            continue
-        row.update({f"drawn_{k}": float(v) for k, v in setup.drawn.values.items()})
-        groups.setdefault((run.factors["plant"], spec.plant_options(run.factors)), []).append(
-            (index, row, setup, time.perf_counter() - c0))
-    for (plant, options), items in groups.items():
+    rows: dict = {}
+    groups: dict = {}
+    for job, (spec, indices) in enumerate(jobs):
+        run_options = RunOptions(control_dt=spec.control_dt, decimation=decimation_of(spec),
+                                 reach_threshold=spec.reach_threshold,
+                                 capsize_deg=spec.thresholds().capsize_deg)
+        for index in indices:
+            c0 = time.perf_counter()
+            run = spec.run(index)
+            row = {"run": index, "point": run.point, "draw": run.draw}
+            row.update({f"factor_{k}": _factor_value(v) for k, v in run.factors.items()})
+            try:
+                setup = build_run(spec, index, plant=False)
+            except Exception as exc:  # noqa: BLE001 - a failed run is a row, not the end
+                rows[job, index] = _finish_row(spec, row, None, exc, None,
+                                               time.perf_counter() - c0)
+                continue
+            row.update({f"drawn_{k}": float(v) for k, v in setup.drawn.values.items()})
+            key = (run.factors["plant"], spec.plant_options(run.factors), spec.duration,
+                   spec.dt, run_options)
+            groups.setdefault(key, []).append((job, spec, index, row, setup,
+                                               time.perf_counter() - c0))
+    for (plant, options, duration, dt, run_options), items in groups.items():
+        b0 = time.perf_counter()
         batch = simulate_batch(
             plant, [BatchRun(s.controller, s.reference, s.disturbance, s.drawn.params, s.eta0)
-                    for _, _, s, _ in items],
-            spec.duration, dt=spec.dt, threads=threads, options=options,
-            run=RunOptions(control_dt=spec.control_dt, decimation=decimation_of(spec),
-                           reach_threshold=spec.reach_threshold,
-                           capsize_deg=spec.thresholds().capsize_deg))
-        for (index, row, setup, setup_s), result, error in zip(items, batch.results,
-                                                               batch.errors):
+                    for *_, s, _ in items],
+            duration, dt=dt, threads=threads, options=options, run=run_options)
+        if timing is not None:
+            timing["batch_s"] = timing.get("batch_s", 0.0) + time.perf_counter() - b0
+        for (job, spec, index, row, setup, setup_s), result, error in zip(
+                items, batch.results, batch.errors):
             wall = setup_s + (0.0 if result is None else result.timings.get("total", 0.0))
-            rows[index] = _finish_row(spec, row, result, error, setup, wall)
-    return [rows[i] for i in indices]
+            rows[job, index] = _finish_row(spec, row, result, error, setup, wall)
+    return [[rows[job, i] for i in indices] for job, (_, indices) in enumerate(jobs)]
 
 
 def _finish_row(spec, row, result, error, setup, wall_s) -> dict:
+    from armftc.controllers import gains_dict
     from armftc.sim.outcome import classify
 
     for k in _drawn_values(spec):
@@ -201,6 +219,8 @@ def _finish_row(spec, row, result, error, setup, wall_s) -> dict:
     # the metrics as helix.py --metrics writes them, less the wall-clock ones (so that the
     # same run gives the same text on any machine and any number of workers)
     row["metrics_json"] = json.dumps({k: v for k, v in metrics.items() if k not in WALL_KEYS})
+    # the gains the controller ran with, every field ({} for one without a gain dataclass)
+    row["gains_json"] = "{}" if setup is None else json.dumps(gains_dict(setup.controller))
     row["path_xyz"] = [] if result is None else flown_path(result)
     return {k: row[k] for k in row_columns(spec)}
 

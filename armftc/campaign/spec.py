@@ -16,7 +16,12 @@ A spec (TOML, read with the standard library's ``tomllib``)::
     # for one component), "helix.<Helix field>", "uncertainty_level" (scales every
     # half-width of [uncertainty]), "vehicle" (a preset: "paper", "bluerov2-heavy"; its
     # parameters, MJCF and helix), "actuators" ("ideal", "thrusters"), "current"
-    # ([vx, vy, vz] m/s, world frame) and "roll_pitch_hold" (true/false, thrusters only)
+    # ([vx, vy, vz] m/s, world frame), "roll_pitch_hold" (true/false, thrusters only) and
+    # "gains.<field>" / "gains.<field>[i]" (a field of the controller's gain dataclass:
+    # ARMFTCGains, RISEGains, a user controller's)
+
+    [gains.armftc]         # gains of a controller in every run (armftc-tune's best_gains.toml
+    psi_gain = 0.01        # is such a table); grid gains.* factors go on top
 
     [uncertainty]          # how the plant's vehicle differs from the nominal one
     mass = {relative = 0.2}
@@ -53,9 +58,10 @@ GRID_FACTORS = ("plant", "controller", "disturbance", "bg", "uncertainty_level",
                 "actuators", "current", "roll_pitch_hold")
 
 _TOP = {"name", "seed", "draws", "duration", "dt", "control_dt", "grid", "uncertainty",
-        "outcome", "eta0", "reach_threshold", "description"}
+        "outcome", "eta0", "reach_threshold", "description", "gains"}
 _PARAM = re.compile(r"^params\.([a-z_]+)(?:\[(\d+)\])?$")
 _HELIX = re.compile(r"^helix\.([a-z_]+)$")
+_GAIN = re.compile(r"^gains\.([A-Za-z_][A-Za-z0-9_]*(?:\[\d+\])?)$")
 _PARAM_FIELDS = {f.name for f in dataclasses.fields(AUVParams)}
 _HELIX_FIELDS = {f.name for f in dataclasses.fields(Helix)}
 
@@ -103,6 +109,8 @@ class CampaignSpec:
     eta0: tuple = (0.0, 1.0, 0.0, 0.0)
     reach_threshold: float = 0.05
     description: str = ""
+    #: {controller: {gain field: value}}: the gains of that controller in every run
+    gains: dict = dataclasses.field(default_factory=dict)
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name.strip():
@@ -133,11 +141,14 @@ class CampaignSpec:
         object.__setattr__(self, "grid", grid)
         for key, values in grid.items():
             _check_factor(key, values)
+        _check_gains_table(self.gains)
         # parse (and so validate) the tables now, before any run starts
         self.parsed_uncertainty()
         self.thresholds()
         for point in range(self.n_points):
-            self.nominal(self.point_factors(point))
+            factors = self.point_factors(point)
+            nominal = self.nominal(factors)
+            self.controller(factors, nominal)
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -156,6 +167,8 @@ class CampaignSpec:
         d["eta0"] = list(self.eta0)
         if d["control_dt"] is None:
             del d["control_dt"]
+        if not d["gains"]:
+            del d["gains"]
         return d
 
     def replace(self, **changes) -> "CampaignSpec":
@@ -239,6 +252,30 @@ class CampaignSpec:
             msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             raise ValueError(f"campaign spec: grid: {msg}") from None
 
+    def gains_for(self, factors: dict) -> dict:
+        """The gains of a grid point's controller: the spec's ``[gains.<controller>]`` table
+        with the point's gains.* factors on top, as :func:`armftc.controllers.apply_gains`
+        gives them ({} where none are set: the controller's defaults)."""
+        from armftc.controllers import apply_gains
+        name = factors["controller"]
+        changes = dict(self.gains.get(name, {}))
+        changes.update({m.group(1): v for k, v in factors.items() if (m := _GAIN.match(k))})
+        try:
+            return apply_gains(name, changes)
+        except ValueError as exc:
+            raise ValueError(f"campaign spec: grid: {exc}") from None
+
+    def controller(self, factors: dict, nominal: AUVParams):
+        """The controller of a grid point, designed on ``nominal`` with :meth:`gains_for`."""
+        from armftc.controllers import make_controller
+        try:
+            return make_controller(factors["controller"], nominal,
+                                   gains=self.gains_for(factors))
+        except (TypeError, ValueError) as exc:
+            msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise ValueError(msg if msg.startswith("campaign spec:")
+                             else f"campaign spec: grid: {msg}") from None
+
     def reference(self, factors: dict) -> Helix:
         """The vehicle preset's helix with the helix.* factors."""
         from armftc.vehicles.presets import preset
@@ -321,9 +358,34 @@ def _check_factor(key: str, values: list) -> None:
                 Helix(**{m.group(1): v})
             except (TypeError, ValueError) as exc:
                 raise ValueError(f"{where}: {exc}") from None
+    elif _GAIN.match(key):
+        for v in values:        # the field itself is checked per controller, at each point
+            ok = (isinstance(v, (int, float)) and (isinstance(v, bool) or math.isfinite(v))) \
+                or (isinstance(v, list) and v and all(
+                    isinstance(x, (int, float)) and not isinstance(x, bool)
+                    and math.isfinite(x) for x in v))
+            if not ok:
+                raise ValueError(f"{where}: expected numbers (or lists of numbers for a "
+                                 f"vector gain), got {v!r}")
     else:
         raise ValueError(f"{where}: unknown factor; expected one of "
-                         f"{', '.join(GRID_FACTORS)}, params.<field>[i], helix.<field>")
+                         f"{', '.join(GRID_FACTORS)}, params.<field>[i], helix.<field>, "
+                         f"gains.<field>[i]")
+
+
+def _check_gains_table(table) -> None:
+    """The spec's [gains] table: {controller: {field: value}}, each field one of that
+    controller's gains."""
+    from armftc.controllers import apply_gains, make_controller
+    if not isinstance(table, dict) or not all(isinstance(v, dict) for v in table.values()):
+        raise ValueError("campaign spec: [gains]: expected [gains.<controller>] tables of "
+                         "field = value")
+    for name, fields in table.items():
+        try:
+            make_controller(name, gains=apply_gains(name, fields))
+        except (TypeError, ValueError) as exc:
+            msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise ValueError(f"campaign spec: [gains.{name}]: {msg}") from None
 
 
 def load_spec(path: str | Path) -> CampaignSpec:

@@ -11,6 +11,7 @@ import dataclasses
 import importlib
 import importlib.util
 import inspect
+import re
 import sys
 from pathlib import Path
 
@@ -19,7 +20,8 @@ from armftc.controllers.base import Controller, State
 from armftc.controllers.rise import RISE, RISEGains
 
 __all__ = ["Controller", "State", "ARMFTC", "ARMFTCGains", "KnownParameterFTC", "RISE",
-           "RISEGains", "CONTROLLERS", "make_controller", "parse_gains", "load_object"]
+           "RISEGains", "CONTROLLERS", "make_controller", "parse_gains", "load_object",
+           "default_gains", "apply_gains", "gains_dict", "read_gains_file"]
 
 #: The built-in controllers by name, in the order tables list them (the known-parameter
 #: variant, adaptive ARM-FTC, the RISE baseline).
@@ -70,6 +72,91 @@ def parse_gains(items) -> dict:
             raise ValueError(f"gain {key}: expected numbers, got {text!r}") from None
         out[key] = values[0] if len(values) == 1 else values
     return out
+
+
+def default_gains(name: str):
+    """The default gains of controller ``name`` as its gain dataclass instance: the
+    built-ins' :class:`ARMFTCGains` or :class:`RISEGains`, a user's controller's ``gains``
+    attribute where that is a dataclass instance; None for a controller without one."""
+    if name in CONTROLLERS:
+        return _GAINS[CONTROLLERS[name]]()
+    g = getattr(make_controller(name), "gains", None)
+    return g if dataclasses.is_dataclass(g) and not isinstance(g, type) else None
+
+
+_GAIN_KEY = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?$")
+
+
+def apply_gains(name: str, changes: dict) -> dict:
+    """The ``gains`` of :func:`make_controller` from changes keyed ``field`` (the whole
+    value: a number, or a list for a vector field, one number ties all its axes) or
+    ``field[i]`` (one component, on top of the default or of the whole value): {field:
+    value}. ValueError (one line) for an unknown field, an index out of range or on a
+    scalar field."""
+    base = default_gains(name)
+    if base is None:
+        if changes:
+            raise ValueError(f"controller {name!r} has no gain dataclass (a 'gains' attribute); "
+                             f"it takes no gains")
+        return {}
+    known = {f.name for f in dataclasses.fields(base)}
+    out: dict = {}
+    for key, value in sorted(changes.items(), key=lambda kv: "[" in kv[0]):
+        m = _GAIN_KEY.match(str(key))
+        field = m.group(1) if m else str(key)
+        if m is None or field not in known:
+            raise ValueError(f"unknown gain {key!r} for controller {name!r}; expected one of "
+                             f"{', '.join(sorted(known))}")
+        if isinstance(value, list):
+            value = tuple(value)
+        if m.group(2) is None:
+            out[field] = value
+            continue
+        default = getattr(base, field)
+        if not isinstance(default, (tuple, list)):
+            raise ValueError(f"gain {key!r} of controller {name!r}: {field} is a scalar, it "
+                             f"takes no index")
+        current = out.get(field, default)
+        vec = list(current) if isinstance(current, (tuple, list)) else [current]
+        if len(vec) == 1:           # one value tied across the axes: untie it
+            vec = vec * len(default)
+        i = int(m.group(2))
+        if i >= len(vec):
+            raise ValueError(f"gain {key!r} of controller {name!r}: index {i} out of range "
+                             f"({field} has {len(vec)} values)")
+        vec[i] = value
+        out[field] = tuple(vec)
+    return out
+
+
+def gains_dict(controller) -> dict:
+    """The gains a built controller runs with, as plain data ({field: number or list});
+    {} for a controller without a gain dataclass."""
+    g = getattr(controller, "gains", None)
+    if not (dataclasses.is_dataclass(g) and not isinstance(g, type)):
+        return {}
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(g).items()}
+
+
+def read_gains_file(path) -> dict:
+    """A gains file (TOML: one ``[gains.<controller>]`` table per controller, as
+    ``armftc-tune`` writes ``best_gains.toml``) -> {controller: {field: value}}. ValueError
+    (one line) for a missing or malformed file."""
+    import tomllib
+    p = Path(path)
+    if not p.is_file():
+        raise ValueError(f"gains file {str(p)!r}: no such file")
+    try:
+        data = tomllib.loads(p.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"gains file {str(p)!r}: malformed TOML: "
+                         f"{str(exc).splitlines()[0]}") from None
+    table = data.get("gains")
+    if not isinstance(table, dict) or not table or not all(
+            isinstance(v, dict) for v in table.values()):
+        raise ValueError(f"gains file {str(p)!r}: expected [gains.<controller>] tables, e.g. "
+                         f"[gains.armftc] with K1 = [8, 8, 8, 8]")
+    return {k: dict(v) for k, v in table.items()}
 
 
 def make_controller(name: str, params=None, *, gains: dict | None = None, **kwargs):
