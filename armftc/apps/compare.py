@@ -4,6 +4,7 @@
     armftc-compare --plants simplified mujoco --controllers armftc rise
     armftc-compare --json grid.json --jobs 2
     armftc-compare --gains tuned/best_gains.toml     # a tuned controller against the others
+    armftc-compare --pivot a.json b.json   # one Markdown table of the tail error of --json runs
     armftc-compare --vehicles bluerov2-heavy --actuators ideal thrusters \
                    --currents 0,0,0 0.2,0,0 --roll-pitch-hold
 
@@ -59,7 +60,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, default=None, help="write all metrics here")
     parser.add_argument("--markdown", action="store_true",
                         help="print the tables in Markdown, as docs/results.md holds them")
+    parser.add_argument("--pivot", nargs="+", type=Path, default=None, metavar="JSON",
+                        help="run nothing: print one Markdown table of the tail error (and "
+                             "the outcome) per plant and controller, one column per "
+                             "(actuators, hold, current) of these --json files")
     args = parser.parse_args(argv)
+    if args.pivot is not None:
+        print(pivot_markdown(args.pivot))
+        return 0
 
     from armftc.campaign.execute import run_campaign
     from armftc.campaign.spec import CampaignSpec
@@ -103,7 +111,8 @@ def main(argv: list[str] | None = None) -> int:
             m = json.loads(r["metrics_json"])
             m.update({k: r[k] for k in ("wall_time_s", "realtime_factor")})
             m.update(vehicle=vehicle, actuators=r["factor_actuators"],
-                     current=r["factor_current"], outcome=r["outcome"])
+                     current=r["factor_current"], outcome=r["outcome"],
+                     roll_pitch_hold=bool(args.roll_pitch_hold))
             rows.append(m)
     groups = {}
     for m in rows:
@@ -128,6 +137,43 @@ def main(argv: list[str] | None = None) -> int:
         write_text(args.json, json.dumps(rows, indent=2) + "\n")
         print(f"metrics written to {args.json}")
     return 0
+
+
+def pivot_markdown(paths) -> str:
+    """The tail RMS position error [m] (norm of x, y, z) of every row of compare.py --json
+    files, one row per (plant, controller), one column per (vehicle, actuators, hold,
+    current), the outcome beside it where it is not "tracked"."""
+    import numpy as np
+    rows = []
+    for p in paths:
+        try:
+            rows += json.loads(Path(p).read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            raise ValueError(f"--pivot {p}: not a compare.py --json file ({exc})") from None
+    if not rows or not all("rms_error_tail" in m and "plant" in m for m in rows):
+        raise ValueError("--pivot: expected compare.py --json files")
+
+    def column(m):
+        cur = json.loads(m["current"]) if isinstance(m["current"], str) else m["current"]
+        speed = float(np.linalg.norm(cur))
+        label = m["actuators"] + (" + hold" if m.get("roll_pitch_hold") else "")
+        label += f", {speed:g} m/s current" if speed else ""
+        return (f"{m['vehicle']}: " if len({r['vehicle'] for r in rows}) > 1 else "") + label
+
+    cols, keys, cells = [], [], {}
+    for m in rows:
+        c, k = column(m), (m["plant"], m["controller"])
+        cols += [c] if c not in cols else []
+        keys += [k] if k not in keys else []
+        tail = float(np.linalg.norm(m["rms_error_tail"][:3]))
+        out = m.get("outcome", "tracked")
+        cells[k, c] = f"{tail:.2g}" + ("" if out == "tracked" else f" ({out})")
+    lines = ["| plant | controller | " + " | ".join(cols) + " |",
+             "|---" * (len(cols) + 2) + "|"]
+    for k in keys:
+        lines.append(f"| {k[0]} | {k[1]} | " + " | ".join(cells.get((k, c), "-")
+                                                       for c in cols) + " |")
+    return "\n".join(lines)
 
 
 def cli() -> None:
