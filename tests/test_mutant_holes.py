@@ -531,3 +531,93 @@ def test_the_laws_integrals_are_the_sums_of_their_integrands(law):
         expect[k] = expect[k - 1] + dt * integrand[k - 1]
     np.testing.assert_allclose(r.telemetry["integral"], expect, rtol=1e-12, atol=1e-15)
     assert np.all(np.abs(expect[-1, 1:3]) > 1e-3)
+
+
+# ----------------------------------------------------------------------------- the moved tree
+def test_regressor_refuses_a_scalar_or_a_short_vector_naming_the_argument():
+    """Each of q, eta_dot_r, eta_ddot_r must end in an axis of 4: a scalar or a 3-vector is
+    a ValueError that names the argument (not an IndexError from inside)."""
+    from armftc.model.regressor import regressor
+    good = np.zeros(4)
+    for i, name in enumerate(("q", "eta_dot_r", "eta_ddot_r")):
+        for bad in (0.0, np.zeros(3)):
+            args = [good, good, good]
+            args[i] = bad
+            with pytest.raises(ValueError, match=rf"^{name}: expected shape \(\.\.\., 4\)"):
+                regressor(0.0, *args)
+
+
+def test_plant_builder_defaults_dof_and_the_vehicle_of_each_call():
+    """plant_builder without options builds the paper's vehicle at dt = 1 ms; the 4-DOF
+    MuJoCo plant loads the 4-DOF model; build(p) is the vehicle p (a plant of its own per
+    call, or one per thread with per_thread)."""
+    import dataclasses
+    import threading
+    from armftc.sim.factory import plant_builder
+    build, vehicle = plant_builder("mujoco")
+    plant = build(vehicle.params)
+    assert plant.dt == 1e-3 and vehicle.params == preset("paper").params
+    assert build(vehicle.params) is not plant                 # one plant per call
+    heavy = dataclasses.replace(vehicle.params, mass=vehicle.params.mass * 1.3)
+    other = build(heavy)
+    assert other.params == heavy
+    assert other.model.body_mass[vehicle.body_id] == pytest.approx(heavy.mass)
+    b4, v4 = plant_builder("mujoco-4dof")
+    assert b4(v4.params).model.nv == 4 and v4.model.nv == 4
+    per, pv = plant_builder("mujoco", per_thread=True)
+    a = per(pv.params)
+    b = per(heavy)
+    assert a is b and b.params == heavy                      # the thread's one plant
+    seen = []
+    t = threading.Thread(target=lambda: seen.append(per(pv.params)))
+    t.start()
+    t.join()
+    assert seen[0] is not a and seen[0].params == pv.params
+
+
+def test_write_params_moves_a_cg_site_that_is_the_models_first_site():
+    import mujoco
+    from armftc.vehicles.vehicle import write_params
+    model = mujoco.MjModel.from_xml_string(
+        '<mujoco><worldbody><body name="hull"><freejoint/><site name="cg"/>'
+        '<site name="other" pos="0.3 0 0"/><geom type="sphere" size="0.1" mass="2"/>'
+        '</body></worldbody></mujoco>')
+    assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "cg") == 0
+    params = AUVParams(cg=(0.01, -0.02, -0.05))
+    write_params(model, 1, params)
+    np.testing.assert_array_equal(model.site_pos[0], params.cg)
+    np.testing.assert_array_equal(model.site_pos[1], (0.3, 0.0, 0.0))
+
+
+def test_markdown_table_is_the_docs_header_with_defaults_for_missing_cells():
+    """format_markdown writes the header docs/results.md holds (its tables are this
+    command's output) and, for a row without roll/pitch or outcome, "0.0, 0.0" and "-"."""
+    from pathlib import Path
+    from armftc.sim.metrics import format_markdown
+    row = {"plant": "simplified", "controller": "known", "rms_error": [0.1, 0.2, 0.3, 0.4],
+           "rms_error_tail": [0.3, 0.4, 0.0, 0.1], "reaching_time_s": None,
+           "saturation_fraction": [0.0, 0.5, 0.0, 0.25]}
+    lines = format_markdown([row]).splitlines()
+    docs = (Path(__file__).resolve().parents[1] / "docs" / "results.md").read_text()
+    header = [ln for ln in docs.splitlines() if ln.startswith("| plant | controller | RMS e")]
+    assert header and all(h == lines[0] for h in header)
+    assert lines[1] == "|---" * 9 + "|"
+    assert lines[2] == ("| simplified | known | 0.1, 0.2, 0.3 | 0.4 | 0.5 | never "
+                        "| 0, 50, 0, 25 | 0.0, 0.0 | - |")
+
+
+def test_the_bluerov2_preset_is_the_published_vehicle():
+    """The BlueROV2 Heavy's parameters against von Benzon et al. (2022) Table A1 as
+    models/README.md transcribes it, its weight and buoyancy (0.98 N heavy at g = 9.81),
+    and its tau_max against what the MJCF's eight thrusters deliver along each axis."""
+    from armftc.vehicles.presets import _bluerov2_heavy
+    p = _bluerov2_heavy()
+    assert p.mass == 13.5 and p.inertia == (0.26, 0.23, 0.37)
+    assert p.added_mass == (6.36, 7.12, 18.68, 0.189, 0.135, 0.222)
+    assert p.linear_damping == (13.7, 0.0, 33.0, 0.0, 0.8, 0.0)
+    assert p.quadratic_damping == (141.0, 217.0, 190.0, 1.19, 0.47, 1.5)
+    assert p.cg == (0.0, 0.0, -0.01) and p.gravity == 9.81
+    assert p.buoyancy == pytest.approx(1000.0 * 9.81 * 0.0134, rel=1e-15)
+    assert p.mass * p.gravity - p.buoyancy == pytest.approx(0.98, abs=0.005)
+    th = Thrusters.from_vehicle(Vehicle.preset(BLUE))
+    np.testing.assert_allclose(p.tau_max, th.capacity(), rtol=1e-9)
