@@ -43,7 +43,7 @@ TINY = {
              "gains": {"K1": {"low": 1.0, "high": 40.0},
                        "psi_gain": {"low": 1e-4, "high": 0.1}},
              "validation": {"draws": 3, "duration": 1.0, "stability_map": False,
-                            "horizon_check": False}},
+                            "horizon_check": False, "sensitivity": False}},
 }
 
 USER_CONTROLLER = '''
@@ -99,9 +99,9 @@ def test_gains_factors_reach_the_controller_and_the_rows():
 
 
 def test_gains_of_a_user_controller_and_tied_or_indexed_keys(tmp_path, monkeypatch):
-    (tmp_path / "userctl.py").write_text(USER_CONTROLLER)
+    (tmp_path / "gainsctl.py").write_text(USER_CONTROLLER)
     monkeypatch.chdir(tmp_path)
-    name = "userctl.py:PD"
+    name = "gainsctl.py:PD"
     assert dataclasses.asdict(default_gains(name)) == {"kp": (30.0,) * 4, "kd": 20.0}
     assert apply_gains(name, {"kp[2]": 5.0}) == {"kp": (30.0, 30.0, 5.0, 30.0)}
     # one value ties the axes; an index on top unties one of them
@@ -319,7 +319,8 @@ def test_a_full_tuning_writes_its_folder_and_its_gains_fly_in_helix(tmp_path):
     spec_path = tmp_path / "tiny.toml"
     d = {**TINY, "tune": {**TINY["tune"], "evaluations": 8,
                           "validation": {"draws": 3, "duration": 1.0, "compare": ["rise"],
-                                         "stability_map": {"bg": [0.05, 0.3]}}}}
+                                         "stability_map": {"bg": [0.05, 0.3]},
+                                         "sensitivity_draws": 2}}}
     spec_path.write_text(toml_dumps(d))
     out = tmp_path / "out"
     r = subprocess.run(_tune_cmd(spec_path, out, "--workers", "1"), capture_output=True,
@@ -332,6 +333,7 @@ def test_a_full_tuning_writes_its_folder_and_its_gains_fly_in_helix(tmp_path):
     for label in ("tuned", "start", "rise"):
         assert f"| {label} | " in summary
     assert "Does the horizon change the verdict?" in summary
+    assert "| K1 | " in summary and "| psi_gain | " in summary     # the sensitivity table
     from armftc.viz.recording import read_recording
     rec = read_recording(out / "best_vs_start.rrd")
     assert {"world/tuned/path", "world/start/path", "roll_deg/tuned"} <= set(rec)
@@ -401,3 +403,72 @@ def test_bad_tune_specs_exit_2_with_one_line(tmp_path, spec, match):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and re.search(match, lines[0]), lines
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.slow
+def test_compare_flies_the_gains_of_a_gains_file(tmp_path):
+    """compare.py --gains: the controllers with a table in the file fly its gains (metrics
+    equal to the same run from Python), the others their defaults; a table for a
+    controller not compared is exit 2."""
+    gfile = tmp_path / "g.toml"
+    gfile.write_text('[gains.armftc]\nK1 = [4.0, 5.0, 6.0, 7.0]\npsi_gain = 0.02\n')
+    compare = ROOT / "scenarios" / "compare.py"
+    r = subprocess.run([sys.executable, str(compare), "--plants", "simplified",
+                        "--controllers", "armftc", "rise", "--duration", "0.5", "--jobs", "1",
+                        "--gains", str(gfile), "--json", str(tmp_path / "m.json")],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    got = {m["controller"]: m for m in json.loads((tmp_path / "m.json").read_text())}
+
+    def direct(ctrl):
+        return armftc.simulate(armftc.make_plant("simplified"), ctrl, armftc.Helix(), 0.5,
+                               disturbance=armftc.PaperDisturbance(),
+                               eta0=(0, 1, 0, 0)).metrics["rms_error"]
+    assert got["armftc"]["rms_error"] == pytest.approx(direct(make_controller(
+        "armftc", gains={"K1": (4.0, 5.0, 6.0, 7.0), "psi_gain": 0.02})), rel=1e-12)
+    assert got["rise"]["rms_error"] == pytest.approx(direct(make_controller("rise")), rel=1e-12)
+    bad = subprocess.run([sys.executable, str(compare), "--plants", "simplified",
+                          "--controllers", "rise", "--duration", "0.2", "--gains", str(gfile)],
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and "not compared" in bad.stderr
+
+
+def test_compare_pivot_gathers_json_runs_into_one_table(tmp_path):
+    """--pivot: one row per (plant, controller), one column per (actuators, hold,
+    current), the tail norm of x, y, z with the outcome where it is not tracked."""
+    from armftc.apps.compare import pivot_markdown
+
+    def row(plant, ctrl, act, cur, hold, tail, outcome="tracked"):
+        return {"plant": plant, "controller": ctrl, "vehicle": "paper", "actuators": act,
+                "current": cur, "roll_pitch_hold": hold, "outcome": outcome,
+                "rms_error_tail": tail}
+    a = [row("mujoco", "known", "ideal", [0, 0, 0], False, [3.0, 4.0, 0.0, 9.0]),
+         row("mujoco", "rise", "ideal", [0, 0, 0], False, [0.3, 0.4, 0.0, 0.0], "capsized"),
+         row("mujoco", "known", "ideal", "[0.2, 0.0, 0.0]", False, [0.0, 0.0, 0.012, 0.0])]
+    b = [row("mujoco", "known", "thrusters", [0, 0, 0], True, [0.0, 0.0, 0.5, 0.0])]
+    (tmp_path / "a.json").write_text(json.dumps(a))
+    (tmp_path / "b.json").write_text(json.dumps(b))
+    lines = pivot_markdown([tmp_path / "a.json", tmp_path / "b.json"]).splitlines()
+    assert lines[0] == ("| plant | controller | ideal | ideal, 0.2 m/s current | "
+                        "thrusters + hold |")
+    assert lines[2] == "| mujoco | known | 5 | 0.012 | 0.5 |"
+    assert lines[3] == "| mujoco | rise | 0.5 (capsized) | - | - |"
+    (tmp_path / "c.json").write_text("{not json")
+    with pytest.raises(ValueError, match="--pivot"):
+        pivot_markdown([tmp_path / "c.json"])
+
+
+def test_results_parts_from_before_the_gains_column_still_load(tmp_path):
+    """A campaign folder half written before rows had gains_json, resumed after: its
+    parts load together, the old rows' gains_json null."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+    from armftc.campaign.execute import load_results
+    (tmp_path / "results").mkdir()
+    pq.write_table(pa.table({"run": [1], "outcome": ["tracked"]}),
+                   tmp_path / "results" / "part-000001-000001.parquet")
+    pq.write_table(pa.table({"run": [0], "outcome": ["capsized"], "gains_json": ["{}"]}),
+                   tmp_path / "results" / "part-000000-000000.parquet")
+    rows = load_results(tmp_path).to_pylist()
+    assert rows == [{"run": 0, "outcome": "capsized", "gains_json": "{}"},
+                    {"run": 1, "outcome": "tracked", "gains_json": None}]

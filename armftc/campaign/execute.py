@@ -132,7 +132,8 @@ def load_results(out: str | Path):
     parts = sorted((Path(out) / _RESULTS).glob("part-*.parquet"))
     if not parts:
         raise ValueError(f"{str(out)!r} holds no results yet")
-    table = pa.concat_tables([pq.read_table(p) for p in parts])
+    # parts written before a column existed (gains_json) load with that column null
+    table = pa.concat_tables([pq.read_table(p) for p in parts], promote_options="default")
     return table.sort_by("run")
 
 

@@ -162,6 +162,32 @@ def _validation_sections(spec, ctx, val) -> list[str]:
         L += ["", ctx["horizon_verdict"], ""]
     if "map" in val:
         L += _map_section(spec, val["map"])
+    if "sensitivity" in val:
+        L += _sensitivity_section(spec, ctx, val["sensitivity"])
+    return L
+
+
+def _sensitivity_section(spec, ctx, sens) -> list[str]:
+    from armftc.tune.validate import SENSITIVITY_FACTORS, SENSITIVITY_STEPS, set_summary
+    q = spec.objective.tail_quantile
+    n = spec.validation.sensitivity_draws
+    L = [f"## Which gains matter: one at a time around the tuned gains ({n} validation "
+         f"vehicles x {spec.validation_duration:g} s)", "",
+         f"Tracked share, and the tail q{100 * q:g} [m] among the tracked. A log-scale gain "
+         f"is multiplied by {', '.join(f'{f:g}' for f in SENSITIVITY_FACTORS)}; a linear one "
+         f"moved by {', '.join(f'{s:+g}' for s in SENSITIVITY_STEPS)} of its range (clipped "
+         f"to the bounds). Specs: `{ctx['val_specs']['sensitivity']}/`.", "",
+         "| gain | " + " | ".join(f"point {i + 1}" for i in range(5)) + " |",
+         "|---" * 6 + "|"]
+    for dm in spec.dims:
+        rows = sens[dm.key]
+        col = f"factor_gains.{dm.key}"
+        cells = []
+        for v in sorted({r[col] for r in rows}):
+            s = set_summary([r for r in rows if r[col] == v], tail_quantile=q)
+            cells.append(f"{v:.3g}: {100 * s['share']:.0f} % ({_fmt(s['tail_q'], 2)})")
+        L.append(f"| {dm.key} | " + " | ".join(cells) + " |")
+    L.append("")
     return L
 
 

@@ -157,7 +157,8 @@ def tune(spec: TuneSpec, out: str | Path, *, threads: int | None = None,
     from armftc.tune.report import (best_gains_text, plot_convergence, record_worst,
                                     summary_markdown, toml_dumps, worst_vehicle)
     from armftc.tune.search import Journal, run_search
-    from armftc.tune.validate import run_validation, stability_sets, validation_sets
+    from armftc.tune.validate import (folder_name, run_validation, sensitivity_sets,
+                                      stability_sets, validation_sets)
 
     say = log or (lambda text: None)
     if threads is None:
@@ -239,11 +240,12 @@ def tune(spec: TuneSpec, out: str | Path, *, threads: int | None = None,
         ctx["val_specs"] = {}
         for key, sets in (("T", validation_sets(spec, best_values)),
                           ("2T", validation_sets(spec, best_values, horizon=2.0)),
-                          ("map", stability_sets(spec, best_values))):
+                          ("map", stability_sets(spec, best_values)),
+                          ("sensitivity", sensitivity_sets(spec, best_values))):
             sub = folder / key
             sub.mkdir(exist_ok=True)
             for label, cspec in sets.items():
-                write_text(sub / f"{label}.toml", toml_dumps(cspec.to_dict()))
+                write_text(sub / f"{folder_name(label)}.toml", toml_dumps(cspec.to_dict()))
             ctx["val_specs"][key] = sub
         if "2T" in val:
             ctx["horizon_verdict"] = _horizon_verdict(spec, val)

@@ -32,8 +32,12 @@
     seed = 2023                # default: the campaign seed + 1 (must differ from it)
     duration = 60.0            # default: twice the training duration
     compare = ["known", "rise"]   # default: the other built-in controllers
+    plant = ["mujoco"]         # default: the training grid's plants (tune on one, validate
+                               # on another)
     horizon_check = true       # also at twice the validation duration
     stability_map = true       # the nominal vehicle over BG x Y_vdot (or a table of lists)
+    sensitivity = true         # one gain at a time around the tuned gains
+    sensitivity_draws = 50     # validation vehicles of each sensitivity point
 
 The start of the search is the controller's default gains with the campaign's
 ``[gains.<controller>]`` table on top; each searched gain's start must lie within its
@@ -144,9 +148,12 @@ class Validation:
     seed: int | None = None
     duration: float | None = None
     compare: tuple | None = None
+    plant: tuple | None = None
     horizon_check: bool = True
     stability_map: dict | None = dataclasses.field(
         default_factory=lambda: dict(STABILITY_MAP))
+    sensitivity: bool = True
+    sensitivity_draws: int = 50
 
 
 @dataclasses.dataclass(frozen=True)
@@ -230,12 +237,13 @@ class TuneSpec:
             validation["stability_map"] = dict(STABILITY_MAP)
         elif validation.get("stability_map") is False:
             validation["stability_map"] = None
-        if "compare" in validation:
-            c = validation["compare"]
-            if not isinstance(c, list) or not all(isinstance(x, str) for x in c):
-                raise _err("tune.validation.compare", f"expected a list of controller "
-                                                      f"names, got {c!r}")
-            validation["compare"] = tuple(c)
+        for key in ("compare", "plant"):
+            if key in validation:
+                c = validation[key]
+                if not isinstance(c, list) or not c or not all(isinstance(x, str) for x in c):
+                    raise _err(f"tune.validation.{key}", f"expected a list of names, got "
+                                                         f"{c!r}")
+                validation[key] = tuple(c)
         raw = {**d, "grid": grid, "tune": t}
         return cls(campaign=campaign, controller=controller, dims=tuple(dims),
                    evaluations=t.get("evaluations"), minutes=t.get("minutes"),
@@ -272,9 +280,18 @@ class TuneSpec:
                                                "validation vehicles must be unseen ones")
         if v.duration is not None:
             _num("tune.validation.duration", v.duration, positive=True)
-        if not isinstance(v.horizon_check, bool):
-            raise _err("tune.validation.horizon_check", f"expected true or false, got "
-                                                        f"{v.horizon_check!r}")
+        for key in ("horizon_check", "sensitivity"):
+            if not isinstance(getattr(v, key), bool):
+                raise _err(f"tune.validation.{key}", f"expected true or false, got "
+                                                     f"{getattr(v, key)!r}")
+        _num("tune.validation.sensitivity_draws", v.sensitivity_draws, integer=True,
+             positive=True)
+        if v.plant is not None:
+            from armftc.plants import PLANTS
+            for name in v.plant:
+                if name not in PLANTS:
+                    raise _err("tune.validation.plant", f"unknown plant {name!r}; expected "
+                                                        f"one of {', '.join(PLANTS)}")
         if v.stability_map is not None and (
                 not isinstance(v.stability_map, dict) or not v.stability_map):
             raise _err("tune.validation.stability_map", "expected true, false or a table "

@@ -22,8 +22,8 @@ import numpy as np
 
 from armftc.campaign.spec import CampaignSpec
 
-__all__ = ["validation_sets", "stability_sets", "set_summary", "paired", "mcnemar_p",
-           "horizon_changes", "run_validation"]
+__all__ = ["validation_sets", "stability_sets", "sensitivity_sets", "sensitivity_values",
+           "set_summary", "paired", "mcnemar_p", "horizon_changes", "run_validation"]
 
 
 def validation_sets(spec, best: dict, *, horizon: float = 1.0) -> dict[str, CampaignSpec]:
@@ -31,15 +31,51 @@ def validation_sets(spec, best: dict, *, horizon: float = 1.0) -> dict[str, Camp
     "start", and one per compared controller, at ``horizon`` times the validation
     duration."""
     c = spec.campaign
+    grid = dict(c.grid)
+    if spec.validation.plant is not None:
+        grid["plant"] = list(spec.validation.plant)
     base = dict(seed=spec.validation_seed, draws=spec.validation.draws,
                 duration=spec.validation_duration * horizon)
     out = {}
     for label, gains in (("tuned", spec.gains_table(best)),
                          ("start", spec.gains_table(spec.start_values()))):
-        out[label] = c.replace(name=f"{c.name}-validation-{label}", gains=gains, **base)
+        out[label] = c.replace(name=f"{c.name}-validation-{label}", gains=gains, grid=grid,
+                               **base)
     for name in spec.compare:
         out[name] = c.replace(name=f"{c.name}-validation-{name}",
-                              grid={**c.grid, "controller": [name]}, **base)
+                              grid={**grid, "controller": [name]}, **base)
+    return out
+
+
+#: the points of a sensitivity sweep: factors of a log-scale gain, fractions of the range
+#: added to a linear one (each clipped to the bounds)
+SENSITIVITY_FACTORS = (0.5, 0.71, 1.0, 1.41, 2.0)
+SENSITIVITY_STEPS = (-0.25, -0.125, 0.0, 0.125, 0.25)
+
+
+def sensitivity_values(dim, best: float) -> list[float]:
+    """The values of one gain in its sensitivity sweep around ``best`` (the middle one)."""
+    if dim.scale == "log":
+        vals = [best * f for f in SENSITIVITY_FACTORS]
+    else:
+        vals = [best + s * (dim.high - dim.low) for s in SENSITIVITY_STEPS]
+    return [min(dim.high, max(dim.low, v)) for v in vals]
+
+
+def sensitivity_sets(spec, best: dict) -> dict[str, CampaignSpec]:
+    """{gain key: campaign}: the tuned gains with one gain swept
+    (:func:`sensitivity_values`) on ``sensitivity_draws`` validation vehicles."""
+    c = spec.campaign
+    grid = dict(c.grid)
+    if spec.validation.plant is not None:
+        grid["plant"] = list(spec.validation.plant)
+    out = {}
+    for dm in spec.dims:
+        out[dm.key] = c.replace(
+            name=f"{c.name}-sensitivity-{dm.key}", gains=spec.gains_table(best),
+            grid={**grid, f"gains.{dm.key}": sensitivity_values(dm, best[dm.key])},
+            seed=spec.validation_seed, draws=spec.validation.sensitivity_draws,
+            duration=spec.validation_duration)
     return out
 
 
@@ -114,10 +150,16 @@ def horizon_changes(rows_t: list[dict], rows_2t: list[dict]) -> dict:
             "gained": sum(a[v] != "tracked" and b[v] == "tracked" for v in a)}
 
 
+def folder_name(label: str) -> str:
+    """A set's folder: its label with the brackets of a component key as underscores."""
+    return label.replace("[", "_").replace("]", "")
+
+
 def run_validation(spec, best: dict, out: Path, *, workers: int | None = None,
                    progress=None) -> dict:
     """Run (or resume) every validation campaign in ``out`` and return their rows:
-    {"T": {label: rows}, "2T": {label: rows} (with horizon_check), "map": {label: rows}}."""
+    {"T": {label: rows}, "2T": {label: rows} (with horizon_check), "map": {label: rows},
+    "sensitivity": {gain key: rows}}."""
     from armftc.campaign.execute import run_campaign
     result: dict = {}
     plans = [("T", "validation", validation_sets(spec, best))]
@@ -125,13 +167,16 @@ def run_validation(spec, best: dict, out: Path, *, workers: int | None = None,
         plans.append(("2T", "validation_2x", validation_sets(spec, best, horizon=2.0)))
     if spec.validation.stability_map:
         plans.append(("map", "stability", stability_sets(spec, best)))
+    if spec.validation.sensitivity:
+        plans.append(("sensitivity", "sensitivity", sensitivity_sets(spec, best)))
     for key, folder, sets in plans:
         result[key] = {}
         for label, cspec in sets.items():
             if progress is not None:
                 progress(f"{folder}/{label}: {cspec.n_runs} runs of {cspec.duration:g} s")
             (Path(out) / folder).mkdir(exist_ok=True)
-            r = run_campaign(cspec, Path(out) / folder / label, workers=workers)
+            r = run_campaign(cspec, Path(out) / folder / folder_name(label),
+                             workers=workers)
             result[key][label] = sorted(r.rows if r.rows else r.table().to_pylist(),
                                         key=lambda row: row["run"])
     return result
