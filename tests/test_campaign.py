@@ -356,10 +356,16 @@ def test_campaign_recording_draws_each_run_in_its_outcome_colour(tmp_path, faili
 def test_the_shipped_specs_and_the_default_campaign_are_valid():
     from armftc.apps.robustness import DEFAULT_SPEC
 
+    from armftc.tune.spec import load_tune_spec
     specs = sorted((ROOT / "scenarios" / "campaigns").glob("*.toml"))
-    assert {p.stem for p in specs} >= {"paper_uncertain", "stability_map"}
+    assert {p.stem for p in specs} >= {"paper_uncertain", "stability_map", "tune_armftc"}
     for p in specs:
-        spec = load_spec(p)
+        if p.stem.startswith("tune_"):      # a campaign plus a [tune] table (armftc-tune)
+            spec = load_tune_spec(p).campaign
+            with pytest.raises(ValueError, match="unknown key 'tune'"):
+                load_spec(p)
+        else:
+            spec = load_spec(p)
         assert spec.n_runs >= 1 and spec.name == p.stem
     default = CampaignSpec.from_dict(DEFAULT_SPEC)
     assert default.n_runs == 60 and set(default.grid["controller"]) == {"known", "armftc", "rise"}

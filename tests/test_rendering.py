@@ -278,7 +278,8 @@ _RUN = """
     ref = armftc.Helix()
     ctl = type("Zero", (), {"reset": lambda s: None,
                             "__call__": lambda s, t, st, r: np.zeros(4)})()
-    armftc.simulate(armftc.SimplifiedPlant(), ctl, ref, 0.2, control_dt=0.01, observers=[fr])
+    armftc.simulate(armftc.SimplifiedPlant(), ctl, ref, 0.2, observers=[fr],
+                    run=armftc.RunOptions(control_dt=0.01))
     try:
         FrameRenderer(width=8, height=8, required=True); required = "ok"
     except RenderingUnavailableError as e:
