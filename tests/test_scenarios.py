@@ -230,7 +230,7 @@ def test_console_scripts_are_the_scenarios():
     """The installed entry points are the functions the scenario scripts call."""
     from importlib.metadata import entry_points
 
-    from armftc.apps import compare, figures, helix, robustness
+    from armftc.apps import compare, figures, helix, robustness, tune
     from armftc.engine import warmup
     eps = {ep.name: ep for ep in entry_points(group="console_scripts")
            if ep.name.startswith("armftc-")}
@@ -238,9 +238,11 @@ def test_console_scripts_are_the_scenarios():
                                                "armftc-compare": compare.cli,
                                                "armftc-figures": figures.cli,
                                                "armftc-robustness": robustness.cli,
+                                               "armftc-tune": tune.cli,
                                                "armftc-warmup": warmup.cli}
     for script, module in (("helix.py", "helix"), ("compare.py", "compare"),
-                           ("paper_figures.py", "figures"), ("robustness.py", "robustness")):
+                           ("paper_figures.py", "figures"), ("robustness.py", "robustness"),
+                           ("tune.py", "tune")):
         text = (ROOT / "scenarios" / script).read_text()
         assert f"from armftc.apps.{module} import cli" in text
 

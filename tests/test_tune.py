@@ -286,7 +286,8 @@ def _tune_cmd(spec_path, out, *extra):
 @pytest.mark.slow
 def test_resume_after_a_real_sigint_gives_the_uninterrupted_result(tmp_path):
     spec_path = tmp_path / "tiny.toml"
-    spec_path.write_text(toml_dumps({**TINY, "tune": {**TINY["tune"], "evaluations": 20}}))
+    # 30 generations: the interrupted run cannot finish them all before the signal arrives
+    spec_path.write_text(toml_dumps({**TINY, "tune": {**TINY["tune"], "evaluations": 120}}))
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     ref = subprocess.run(_tune_cmd(spec_path, tmp_path / "ref", "--no-validate"), env=env,
                          capture_output=True, text=True, timeout=600)
@@ -303,7 +304,7 @@ def test_resume_after_a_real_sigint_gives_the_uninterrupted_result(tmp_path):
     assert p.returncode == 130, err
     assert "interrupted" in err and len(err.strip().splitlines()) == 1
     kept = len(list(gens.glob("gen-*.parquet")))
-    assert 2 <= kept < 5
+    assert 2 <= kept < 30
     again = subprocess.run(_tune_cmd(spec_path, out, "--no-validate"), env=env,
                            capture_output=True, text=True, timeout=600)
     assert again.returncode == 0, again.stderr
