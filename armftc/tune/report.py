@@ -179,11 +179,12 @@ def _sensitivity_section(spec, ctx, sens) -> list[str]:
          f"to the bounds). Specs: `{ctx['val_specs']['sensitivity']}/`.", "",
          "| gain | " + " | ".join(f"point {i + 1}" for i in range(5)) + " |",
          "|---" * 6 + "|"]
+    from armftc.tune.validate import sensitivity_values
     for dm in spec.dims:
         rows = sens[dm.key]
         col = f"factor_gains.{dm.key}"
-        cells = []
-        for v in sorted({r[col] for r in rows}):
+        cells = []    # one per point, in order (a point clipped to a bound repeats its cell)
+        for v in sensitivity_values(dm, ctx["best_values"][dm.key]):
             s = set_summary([r for r in rows if r[col] == v], tail_quantile=q)
             cells.append(f"{v:.3g}: {100 * s['share']:.0f} % ({_fmt(s['tail_q'], 2)})")
         L.append(f"| {dm.key} | " + " | ".join(cells) + " |")
