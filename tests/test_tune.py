@@ -278,6 +278,13 @@ def test_the_same_spec_and_seed_give_the_same_tuning_on_1_and_2_threads(tmp_path
     assert json.loads(a.best["gains_json"]) == gains_dict(c)
 
 
+def _default_sigint():
+    """In the child: SIGINT as a terminal delivers it (a background job of a non-interactive
+    shell starts with SIGINT ignored, and Python then installs no KeyboardInterrupt
+    handler: tests/test_scenarios.py)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _tune_cmd(spec_path, out, *extra):
     return [sys.executable, str(TUNE), str(spec_path), "--out", str(out), "--quiet",
             "--threads", "1", *extra]
@@ -294,7 +301,8 @@ def test_resume_after_a_real_sigint_gives_the_uninterrupted_result(tmp_path):
     assert ref.returncode == 0, ref.stderr
     out = tmp_path / "cut"
     p = subprocess.Popen(_tune_cmd(spec_path, out, "--no-validate"), env=env,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=_default_sigint)
     gens = out / "search" / "generations"
     deadline = time.time() + 300
     while time.time() < deadline and len(list(gens.glob("gen-*.parquet"))) < 2:
