@@ -227,8 +227,8 @@ def _pytest(d: Path, timeout: float, order: dict | None = None, durations_out: P
 
 
 def _copy_repo(dest: Path) -> None:
-    for name in ("armftc", "models", "tests", "examples", "scenarios", "tools",
-                 "pyproject.toml"):
+    for name in ("armftc", "models", "tests", "examples", "scenarios", "tools", "docs",
+                 "pyproject.toml"):        # docs: a test holds a table's header to them
         src = ROOT / name
         if src.is_dir():
             shutil.copytree(src, dest / name, ignore=shutil.ignore_patterns(
