@@ -76,7 +76,8 @@ class RunSpec:
     factors: dict
 
 
-def _number(name, v, *, positive=False, integer=False, nonnegative=False):
+def _number(name, v, *, positive=False, integer=False, nonnegative=False,
+            what="campaign spec"):
     ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
     if integer:
         ok = ok and isinstance(v, int)
@@ -87,7 +88,7 @@ def _number(name, v, *, positive=False, integer=False, nonnegative=False):
     if not ok:
         want = ("an integer" if integer else "a finite number") + \
                (" > 0" if positive else " >= 0" if nonnegative else "")
-        raise ValueError(f"campaign spec: {name}: expected {want}, got {v!r}")
+        raise ValueError(f"{what}: {name}: expected {want}, got {v!r}")
     return v
 
 

@@ -52,7 +52,7 @@ import math
 import tomllib
 from pathlib import Path
 
-from armftc.campaign.spec import CampaignSpec
+from armftc.campaign.spec import CampaignSpec, _number
 
 __all__ = ["Dimension", "Objective", "Validation", "TuneSpec", "load_tune_spec",
            "STABILITY_MAP"]
@@ -70,19 +70,10 @@ def _err(where: str, msg: str) -> ValueError:
     return ValueError(f"tune spec: {where}: {msg}")
 
 
-def _num(where, v, *, positive=False, integer=False, nonnegative=False):
-    ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-    if integer:
-        ok = ok and isinstance(v, int)
-    if ok and positive:
-        ok = v > 0
-    if ok and nonnegative:
-        ok = v >= 0
-    if not ok:
-        want = ("an integer" if integer else "a finite number") + \
-               (" > 0" if positive else " >= 0" if nonnegative else "")
-        raise _err(where, f"expected {want}, got {v!r}")
-    return v
+def _num(where, v, **kind):
+    """The campaign spec's number check (:func:`armftc.campaign.spec._number`), its error
+    naming the tune spec."""
+    return _number(where, v, what="tune spec", **kind)
 
 
 @dataclasses.dataclass(frozen=True)
