@@ -138,7 +138,7 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
     Raises ValueError for bad arguments (before anything runs); a vehicle's own failure
     is reported in ``errors`` instead.
     """
-    from armftc.sim.runner import RunOptions, control_steps, simulate
+    from armftc.sim.runner import control_steps, run_options, simulate
 
     if plant not in PLANTS:
         raise ValueError(f"unknown plant {plant!r}; expected one of {', '.join(PLANTS)}")
@@ -149,11 +149,7 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
         if not isinstance(r, BatchRun):
             raise ValueError(f"runs[{i}]: expected a BatchRun, got {type(r).__name__}")
     threads = min(_check_threads(threads), len(runs))
-    if run is None:
-        run = RunOptions()
-    elif not isinstance(run, RunOptions):
-        raise ValueError(f"run: expected an armftc.RunOptions or None, got "
-                         f"{type(run).__name__}")
+    run = run_options(run)
     if params is None:
         from armftc.vehicles.presets import preset
         base = preset(getattr(options, "vehicle", "paper")).params

@@ -290,6 +290,17 @@ class RunOptions:
             raise ValueError(f"capsize_deg: expected degrees in (0, 180], got {c!r}")
 
 
+def run_options(run) -> RunOptions:
+    """``run`` as simulate and simulate_batch take it: RunOptions, or None for the
+    defaults; ValueError otherwise."""
+    if run is None:
+        return RunOptions()
+    if not isinstance(run, RunOptions):
+        raise ValueError(f"run: expected an armftc.RunOptions or None, got "
+                         f"{type(run).__name__}")
+    return run
+
+
 def _check_arguments(duration, controller, recording, run, sensor_noise) -> RunOptions:
     """simulate's checks of its arguments, before anything runs; returns the run options."""
     if not isinstance(duration, (int, float)) or not math.isfinite(duration) or duration <= 0:
@@ -302,11 +313,7 @@ def _check_arguments(duration, controller, recording, run, sensor_noise) -> RunO
         if not isinstance(recording, rr.RecordingStream):
             raise ValueError(f"recording: expected a rerun.RecordingStream or None, got "
                              f"{type(recording).__name__}")
-    if run is None:
-        run = RunOptions()
-    elif not isinstance(run, RunOptions):
-        raise ValueError(f"run: expected an armftc.RunOptions or None, got "
-                         f"{type(run).__name__}")
+    run = run_options(run)
     from armftc.model.environment import SensorNoise
     if sensor_noise is not None and not isinstance(sensor_noise, SensorNoise):
         raise ValueError(f"sensor_noise: expected None or armftc.model.environment.SensorNoise, got "
