@@ -117,6 +117,61 @@ def test_gains_of_a_user_controller_and_tied_or_indexed_keys(tmp_path, monkeypat
         apply_gains(f"{ROOT / 'examples' / 'pd_controller.py'}:PD", {"kp": 1.0})
 
 
+def test_gain_keys_apply_whole_values_before_components_and_are_checked_here():
+    """apply_gains itself (not only make_controller after it) refuses unknown fields and
+    keys that are not ``field`` or ``field[i]``; a list value becomes a tuple; the whole
+    value is applied before a component whatever order the changes come in."""
+    assert apply_gains("armftc", {"K1[2]": 5.0, "K1": 3.0}) == {"K1": (3.0, 3.0, 5.0, 3.0)}
+    assert apply_gains("armftc", {"K2": [1.0, 2.0, 3.0, 4.0]}) == {"K2": (1.0, 2.0, 3.0, 4.0)}
+    with pytest.raises(ValueError, match="unknown gain 'bogus' for controller 'armftc'"):
+        apply_gains("armftc", {"bogus": 1.0})
+    with pytest.raises(ValueError, match=r"unknown gain 'K1\[x\]'"):
+        apply_gains("armftc", {"K1[x]": 1.0})
+    assert gains_dict(object()) == {}                  # no gains attribute at all
+    c = make_controller("rise")
+    assert gains_dict(c) == {k: list(v) if isinstance(v, tuple) else v
+                             for k, v in dataclasses.asdict(c.gains).items()}
+
+
+def test_a_gains_attribute_that_is_not_a_dataclass_instance_is_no_gains(tmp_path,
+                                                                         monkeypatch):
+    """default_gains is None for a user's controller whose ``gains`` is a plain value or a
+    dataclass *class*: only an instance is a gain set a tuning can vary."""
+    (tmp_path / "oddgains.py").write_text(
+        "import dataclasses\nfrom armftc.controllers.base import Controller\n"
+        "@dataclasses.dataclass\nclass G:\n    k: float = 1.0\n"
+        "class Plain(Controller):\n    gains = (1.0, 2.0)\n"
+        "    def __call__(self, t, state, reference):\n        return [0.0] * 4\n"
+        "class ClassOnly(Plain):\n    gains = G\n"
+        "class Instance(Plain):\n    gains = G(2.0)\n")
+    monkeypatch.chdir(tmp_path)
+    assert default_gains("oddgains.py:Plain") is None
+    assert default_gains("oddgains.py:ClassOnly") is None
+    assert dataclasses.asdict(default_gains("oddgains.py:Instance")) == {"k": 2.0}
+
+
+def test_a_gains_file_is_read_or_refused_in_one_line(tmp_path):
+    good = tmp_path / "g.toml"
+    good.write_text('[gains.armftc]\nK1 = [9.0, 9.0, 9.0, 9.0]\n[gains.rise]\nks = 3.0\n')
+    assert read_gains_file(good) == {"armftc": {"K1": [9.0] * 4}, "rise": {"ks": 3.0}}
+    assert read_gains_file(str(good)) == read_gains_file(good)
+    with pytest.raises(ValueError, match="no such file"):
+        read_gains_file(tmp_path / "missing.toml")
+    bad = tmp_path / "bad.toml"
+    for text, match in (("[gains.armftc\n", "malformed TOML"),
+                        (b"\xff\xfe", "malformed TOML"),
+                        ("K1 = 3\n", r"expected \[gains.<controller>\] tables"),
+                        ("[gains]\n", "expected"),
+                        ("[gains]\narmftc = 3\n", "expected")):
+        if isinstance(text, bytes):
+            bad.write_bytes(text)
+        else:
+            bad.write_text(text)
+        with pytest.raises(ValueError, match=match) as info:
+            read_gains_file(bad)
+        assert "\n" not in str(info.value) and "bad.toml" in str(info.value)
+
+
 @pytest.mark.parametrize("grid, table, match", [
     ({"gains.K9": [1.0]}, None, "unknown gain 'K9'"),
     ({"gains.K1[4]": [1.0]}, None, "index 4 out of range"),
