@@ -186,8 +186,8 @@ def run_many(jobs, *, threads: int = 1, timing: dict | None = None) -> list[list
     for (plant, options, duration, dt, run_options), items in groups.items():
         b0 = time.perf_counter()
         batch = simulate_batch(
-            plant, [BatchRun(s.controller, s.reference, s.disturbance, s.drawn.params, s.eta0)
-                    for *_, s, _ in items],
+            plant, [BatchRun(c, s.reference, s.disturbance, s.drawn.params, s.eta0)
+                    for c, (*_, s, _) in zip(_shared_vector_controllers(items), items)],
             duration, dt=dt, threads=threads, options=options, run=run_options)
         if timing is not None:
             timing["batch_s"] = timing.get("batch_s", 0.0) + time.perf_counter() - b0
@@ -196,6 +196,25 @@ def run_many(jobs, *, threads: int = 1, timing: dict | None = None) -> list[list
             wall = setup_s + (0.0 if result is None else result.timings.get("total", 0.0))
             rows[job, index] = _finish_row(spec, row, result, error, setup, wall)
     return [[rows[job, i] for i in indices] for job, (_, indices) in enumerate(jobs)]
+
+
+def _shared_vector_controllers(items) -> list:
+    """The controllers of a batch's runs, the vector controllers of one class and the same
+    gains made one object, so that the lockstep engine flies their runs together
+    (armftc.sim.vector); every other controller as it is."""
+    from armftc.controllers import gains_dict
+    from armftc.sim.vector import is_vector_controller
+
+    shared: dict = {}
+    out = []
+    for *_, setup, _ in items:
+        c = setup.controller
+        if is_vector_controller(c):
+            key = (type(c), json.dumps(gains_dict(c), sort_keys=True),
+                   repr(getattr(c, "params", None)))
+            c = shared.setdefault(key, c)
+        out.append(c)
+    return out
 
 
 def _finish_row(spec, row, result, error, setup, wall_s) -> dict:

@@ -87,6 +87,9 @@ Signals = namedtuple("Signals", "ref_kind ref_p dist_kind dist_p noise_on sn sn_
 #: where results go: the extra columns' offsets, the reaching threshold, the capsize angle,
 #: the rows (row j = k // decimation at rows[j - row0]), the online statistics, scratch (BUF_SIZE,)
 Outputs = namedtuple("Outputs", "c_ext reach_threshold capsize_rad rows row0 acc buf")
+#: one vehicle of the lockstep engine (armftc.engine.lockstep): the closed loop's bundles
+#: (its Span's k0 and k1 unused: the engine names the control step)
+Vehicle = namedtuple("Vehicle", "span plant la sig out")
 #: a plant's thrusters for the kernels: packed parameters (armftc.engine.effects TP_*), the
 #: 6 x n wrench matrix, the allocation's matrix, limits, facet normals and offsets, scratch
 ThrusterArrays = namedtuple("ThrusterArrays", "tp B6 Ba lo hi normals offsets work")

@@ -43,6 +43,10 @@ from armftc.engine.layout import (  # noqa: F401  (the ACC_*, X_* names: loop.* 
     ST_OK, ST_TIME_BACKWARDS, X_CURRENT, X_SCALE, X_SEEN, X_SETPOINT, X_SIZE, X_THRUST,
     X_WRENCH, Mujoco, Simplified)
 
+#: the per-step pieces of the closed loop, inlined into it (numba's IR inliner) so that the
+#: loop compiles to one function, as fast as it was before it was cut for the lockstep engine
+_inline = nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+
 #: prefix of the telemetry columns' names
 TEL = "telemetry/"
 
@@ -146,14 +150,61 @@ def _put(row, c, src, n):
             row[c + i] = src[i]
 
 
-@nb.njit(nogil=True, error_model="numpy")
-def closed_loop(span, plant, law, la, sig, out):
-    """Run control steps span.k0 .. span.k1 - 1 of one vehicle (module docstring) with the
-    compiled control ``law``; the arguments are the bundles of :mod:`armftc.engine.layout`
-    (Span, PlantArgs, LawArgs, Signals, Outputs). Returns (status, k): k is the first
-    control step not finished (k1 when the span ran), status as in
-    armftc.engine.layout.STATUS."""
-    k0, k1, n_rows, decimation, t0, control_dt, substeps, dt, steps = span
+@_inline
+def views(buf):
+    """The closed loop's named pieces of its scratch ``buf``, made once per run: eta,
+    eta_dot, nu4, rpy (the read-out), the reference and its derivatives, the command, the
+    applied force and the disturbance (from BUF_TAU), a sub-step's read-out, NaN s, and
+    what the law sees under sensor noise."""
+    return (buf[0:4], buf[4:8], buf[8:12], buf[12:16], buf[16:20], buf[20:24], buf[24:28],
+            buf[BUF_TAU:BUF_TAU + 4], buf[BUF_TAU + 4:BUF_TAU + 8],
+            buf[BUF_TAU + 8:BUF_TAU + 12], buf[40:44], buf[44:48], buf[48:52], buf[52:56],
+            buf[56:60], buf[64:68], buf[68:72], buf[72:76])
+
+
+@_inline
+def observe(k, span, plant, sig, bv):
+    """The read-out of control step k into ``buf``, before the law: the pose, its rate, the
+    body velocity and roll-pitch-yaw (buf[0:16]), the reference and its two derivatives
+    (buf[16:28]) and, with sensor noise, what the law sees (buf[64:76]). Returns t_k."""
+    t = span.t0 + k * span.control_dt
+    plant_kind, simp, mj, fx, tau_max = plant
+    sstate = simp.state
+    body, nv, xpos, xmat, xquat, ws = mj.body, mj.nv, mj.xpos, mj.xmat, mj.xquat, mj.ws
+    ref_kind, ref_p, dist_kind, dist_p, noise_on, sn, sn_rng = sig
+    eta, eta_dot, nu4, rpy, r_eta, r_dot, r_ddot = bv[0], bv[1], bv[2], bv[3], bv[4], bv[5], \
+        bv[6]
+    if plant_kind == PLANT_MUJOCO:
+        K.mj_readout(body, nv == 6, xpos, xmat, xquat, ws, nv, eta, eta_dot, nu4, rpy)
+    else:
+        for i in range(4):
+            eta[i] = sstate[i]
+        K.simplified_readout(sstate[0:4], sstate[4:8], eta_dot, nu4)
+        rpy[0] = 0.0
+        rpy[1] = 0.0
+        rpy[2] = eta[3]
+    K.reference(ref_kind, t, ref_p, r_eta, r_dot, r_ddot)
+    if noise_on:
+        E.sense(sn, sn_rng, eta, eta_dot, nu4, bv[15], bv[16], bv[17])
+    return t
+
+
+@_inline
+def seen(bv, noise_on):
+    """(eta, eta_dot, nu4) the law sees after :func:`observe` (``bv``: :func:`views`): the
+    true ones, or the noisy ones with sensor noise."""
+    if noise_on:
+        return bv[15], bv[16], bv[17]
+    return bv[0], bv[1], bv[2]
+
+
+@_inline
+def advance(k, t, span, plant, la, sig, out, bv):
+    """Control step k after :func:`observe` and the command (buf[BUF_TAU:BUF_TAU + 4]):
+    row k (when kept), the plant over one control period, the statistics. Returns a status
+    (armftc.engine.layout.STATUS)."""
+    n_rows, decimation, substeps, dt, steps = span.n_rows, span.decimation, span.substeps, \
+        span.dt, span.steps
     plant_kind, simp, mj, fx, tau_max = plant
     sstate, mp, sws = simp
     ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat, xquat, \
@@ -161,128 +212,130 @@ def closed_loop(span, plant, law, la, sig, out):
     lp, cs, tel_idx, s_lo = la
     ref_kind, ref_p, dist_kind, dist_p, noise_on, sn, sn_rng = sig
     c_ext, reach_threshold, capsize_rad, rows, row0, acc, buf = out
-    eta, eta_dot, nu4, rpy = buf[0:4], buf[4:8], buf[8:12], buf[12:16]
-    r_eta, r_dot, r_ddot = buf[16:20], buf[20:24], buf[24:28]
-    tau, tau_a, tau_u = buf[BUF_TAU:BUF_TAU + 4], buf[BUF_TAU + 4:BUF_TAU + 8], \
-        buf[BUF_TAU + 8:BUF_TAU + 12]
-    s_eta, s_eta_dot, s_nu4, s_rpy = buf[40:44], buf[44:48], buf[48:52], buf[52:56]
-    no_s = buf[56:60]
-    m_eta, m_eta_dot, m_nu4 = buf[64:68], buf[68:72], buf[72:76]
-    no_s[:] = np.nan
+    eta, eta_dot, rpy, r_eta, r_dot = bv[0], bv[1], bv[3], bv[4], bv[5]
+    tau, tau_a, tau_u = bv[7], bv[8], bv[9]
+    s_eta, s_eta_dot, s_nu4, s_rpy, no_s, m_eta = bv[10], bv[11], bv[12], bv[13], bv[14], \
+        bv[15]
     nnu = 6 if (plant_kind == PLANT_MUJOCO and nv == 6) else 4
     tail0 = n_rows // 2
     limits = (reach_threshold, capsize_rad)
     tel_s = C_NU + nnu
     th_on = fx.th_on
     act, ctrl, ach, fx_tau_a, aux, cur = fx.act, fx.ctrl, fx.ach, fx.tau_a, fx.aux, fx.cur
-    for k in range(k0, k1):
-        t = t0 + k * control_dt
+    keep = k % decimation == 0
+    j = k // decimation
+    if keep:
+        row = rows[j - row0]
+        row[R_T] = t
+        for i in range(4):
+            row[R_ETA + i] = eta[i]
+            row[R_ETA_DOT + i] = eta_dot[i]
+            row[R_ETA_D + i] = r_eta[i]
+            row[R_ETA_D_DOT + i] = r_dot[i]
+            row[R_E + i] = r_eta[i] - eta[i]
+            row[R_TAU + i] = tau[i]
         if plant_kind == PLANT_MUJOCO:
-            K.mj_readout(body, nnu == 6, xpos, xmat, xquat, ws, nv, eta, eta_dot, nu4, rpy)
-        else:
+            for i in range(3):
+                row[R_POS + i] = xpos[body, i]
             for i in range(4):
-                eta[i] = sstate[i]
-            K.simplified_readout(sstate[0:4], sstate[4:8], eta_dot, nu4)
-            rpy[0] = 0.0
-            rpy[1] = 0.0
-            rpy[2] = eta[3]
-        K.reference(ref_kind, t, ref_p, r_eta, r_dot, r_ddot)
-        if noise_on:
-            E.sense(sn, sn_rng, eta, eta_dot, nu4, m_eta, m_eta_dot, m_nu4)
-            bad = law(t, m_eta, m_eta_dot, m_nu4, r_eta, r_dot, r_ddot, tau_max, lp, cs, tau)
+                row[R_QUAT + i] = xquat[body, i]
+            nu6 = K.mj_nu6(ws)
+            if nnu == 6:
+                for i in range(6):
+                    row[C_NU + i] = nu6[i]
+            else:
+                row[C_NU] = nu6[0]
+                row[C_NU + 1] = nu6[1]
+                row[C_NU + 2] = nu6[2]
+                row[C_NU + 3] = nu6[5]
         else:
-            bad = law(t, eta, eta_dot, nu4, r_eta, r_dot, r_ddot, tau_max, lp, cs, tau)
+            for i in range(3):
+                row[R_POS + i] = eta[i]
+            row[R_QUAT] = math.cos(0.5 * eta[3])
+            row[R_QUAT + 1] = 0.0
+            row[R_QUAT + 2] = 0.0
+            row[R_QUAT + 3] = math.sin(0.5 * eta[3])
+            for i in range(4):
+                row[C_NU + i] = sstate[4 + i]
+        for i in range(3):
+            row[R_RPY + i] = rpy[i]
+        for i in range(tel_idx.shape[0]):
+            row[tel_s + i] = cs[tel_idx[i]]
+        _put(row, c_ext[X_THRUST], act, act.shape[0])      # the thrust at t_k
+        _put(row, c_ext[X_CURRENT], cur, 3)
+        _put(row, c_ext[X_SEEN], m_eta, 4)
+    # the plant over one control period
+    if not _finite(tau):
+        return ST_NONFINITE_COMMAND
+    for sub in range(substeps):
+        tp = steps[0] * dt
+        if plant_kind == PLANT_MUJOCO:
+            # the disturbance sees the pose at the start of each plant step: the
+            # control step's read-out for the first one, a new read-out after that
+            if sub > 0 and dist_kind != DIST_NONE:
+                K.mj_readout(body, nnu == 6, xpos, xmat, xquat, ws, nv, s_eta, s_eta_dot,
+                             s_nu4, s_rpy)
+            K.disturbance(dist_kind, tp, eta if sub == 0 else s_eta, dist_p, tau_u)
+            st = E.mj_step_full(mj, tau, tau_max, tau_u, dt, fx)
+            steps[0] += 1
+            if st != 0:
+                for i in range(4):
+                    tau_a[i] = fx_tau_a[i]
+                return st
+            if not (_finite(xpos[body]) and _finite(K.mj_nu6(ws))
+                    and math.isfinite(K.mj_yaw(ws))):
+                for i in range(4):
+                    tau_a[i] = fx_tau_a[i]
+                return ST_NONFINITE_STATE
+        else:
+            E.simplified_step_full(tp, dt, sstate[0:4], sstate[4:8], tau, tau_max, mp,
+                                   dist_kind, dist_p, tau_u, sws, fx)
+            steps[0] += 1
+            if not _finite(sstate):
+                for i in range(4):
+                    tau_a[i] = fx_tau_a[i]
+                return ST_NONFINITE_STATE
+    for i in range(4):
+        tau_a[i] = fx_tau_a[i]
+    # row k is complete: its statistics count
+    sv = cs[s_lo:s_lo + 4] if s_lo >= 0 else no_s
+    accumulate(acc, k, tail0, r_eta, eta, tau, tau_max, sv, rpy, limits, th_on, aux[0])
+    accumulate_effort(acc, tau_a)
+    if keep:
+        row = rows[j - row0]
+        for i in range(4):
+            row[R_TAU_A + i] = tau_a[i]
+            row[R_TAU_D + i] = tau_u[i]
+        _put(row, c_ext[X_SETPOINT], ctrl, ctrl.shape[0])
+        _put(row, c_ext[X_WRENCH], ach, 6)
+        _put(row, c_ext[X_SCALE], aux, 1)
+    return ST_OK
+
+
+@nb.njit(nogil=True, error_model="numpy")
+def closed_loop(span, plant, law, la, sig, out):
+    """Run control steps span.k0 .. span.k1 - 1 of one vehicle (module docstring) with the
+    compiled control ``law``: :func:`observe`, the law, :func:`advance`, step by step; the
+    arguments are the bundles of :mod:`armftc.engine.layout` (Span, PlantArgs, LawArgs,
+    Signals, Outputs). Returns (status, k): k is the first control step not finished (k1
+    when the span ran), status as in armftc.engine.layout.STATUS."""
+    tau_max = plant.tau_max
+    lp, cs = la.params, la.state
+    buf = out.buf
+    bv = views(buf)
+    bv[14][:] = np.nan
+    eta, eta_dot, nu4 = seen(bv, sig.noise_on)
+    r_eta, r_dot, r_ddot, tau = bv[4], bv[5], bv[6], bv[7]
+    for k in range(span.k0, span.k1):
+        t = observe(k, span, plant, sig, bv)
+        bad = law(t, eta, eta_dot, nu4, r_eta, r_dot, r_ddot, tau_max, lp, cs, tau)
         if bad:
             buf[BUF_LAW_CODE] = bad
             return ST_TIME_BACKWARDS, k
-        keep = k % decimation == 0
-        j = k // decimation
-        if keep:
-            row = rows[j - row0]
-            row[R_T] = t
-            for i in range(4):
-                row[R_ETA + i] = eta[i]
-                row[R_ETA_DOT + i] = eta_dot[i]
-                row[R_ETA_D + i] = r_eta[i]
-                row[R_ETA_D_DOT + i] = r_dot[i]
-                row[R_E + i] = r_eta[i] - eta[i]
-                row[R_TAU + i] = tau[i]
-            if plant_kind == PLANT_MUJOCO:
-                for i in range(3):
-                    row[R_POS + i] = xpos[body, i]
-                for i in range(4):
-                    row[R_QUAT + i] = xquat[body, i]
-                nu6 = K.mj_nu6(ws)
-                if nnu == 6:
-                    for i in range(6):
-                        row[C_NU + i] = nu6[i]
-                else:
-                    row[C_NU] = nu6[0]
-                    row[C_NU + 1] = nu6[1]
-                    row[C_NU + 2] = nu6[2]
-                    row[C_NU + 3] = nu6[5]
-            else:
-                for i in range(3):
-                    row[R_POS + i] = eta[i]
-                row[R_QUAT] = math.cos(0.5 * eta[3])
-                row[R_QUAT + 1] = 0.0
-                row[R_QUAT + 2] = 0.0
-                row[R_QUAT + 3] = math.sin(0.5 * eta[3])
-                for i in range(4):
-                    row[C_NU + i] = sstate[4 + i]
-            for i in range(3):
-                row[R_RPY + i] = rpy[i]
-            for i in range(tel_idx.shape[0]):
-                row[tel_s + i] = cs[tel_idx[i]]
-            _put(row, c_ext[X_THRUST], act, act.shape[0])      # the thrust at t_k
-            _put(row, c_ext[X_CURRENT], cur, 3)
-            _put(row, c_ext[X_SEEN], m_eta, 4)
-        # the plant over one control period
-        if not _finite(tau):
-            return ST_NONFINITE_COMMAND, k
-        for sub in range(substeps):
-            tp = steps[0] * dt
-            if plant_kind == PLANT_MUJOCO:
-                # the disturbance sees the pose at the start of each plant step: the
-                # control step's read-out for the first one, a new read-out after that
-                if sub > 0 and dist_kind != DIST_NONE:
-                    K.mj_readout(body, nnu == 6, xpos, xmat, xquat, ws, nv, s_eta, s_eta_dot,
-                                 s_nu4, s_rpy)
-                K.disturbance(dist_kind, tp, eta if sub == 0 else s_eta, dist_p, tau_u)
-                st = E.mj_step_full(mj, tau, tau_max, tau_u, dt, fx)
-                steps[0] += 1
-                if st != 0:
-                    for i in range(4):
-                        tau_a[i] = fx_tau_a[i]
-                    return st, k
-                if not (_finite(xpos[body]) and _finite(K.mj_nu6(ws))
-                        and math.isfinite(K.mj_yaw(ws))):
-                    for i in range(4):
-                        tau_a[i] = fx_tau_a[i]
-                    return ST_NONFINITE_STATE, k
-            else:
-                E.simplified_step_full(tp, dt, sstate[0:4], sstate[4:8], tau, tau_max, mp,
-                                       dist_kind, dist_p, tau_u, sws, fx)
-                steps[0] += 1
-                if not _finite(sstate):
-                    for i in range(4):
-                        tau_a[i] = fx_tau_a[i]
-                    return ST_NONFINITE_STATE, k
-        for i in range(4):
-            tau_a[i] = fx_tau_a[i]
-        # row k is complete: its statistics count
-        sv = cs[s_lo:s_lo + 4] if s_lo >= 0 else no_s
-        accumulate(acc, k, tail0, r_eta, eta, tau, tau_max, sv, rpy, limits, th_on, aux[0])
-        accumulate_effort(acc, tau_a)
-        if keep:
-            row = rows[j - row0]
-            for i in range(4):
-                row[R_TAU_A + i] = tau_a[i]
-                row[R_TAU_D + i] = tau_u[i]
-            _put(row, c_ext[X_SETPOINT], ctrl, ctrl.shape[0])
-            _put(row, c_ext[X_WRENCH], ach, 6)
-            _put(row, c_ext[X_SCALE], aux, 1)
-    return ST_OK, k1
+        st = advance(k, t, span, plant, la, sig, out, bv)
+        if st != ST_OK:
+            return st, k
+    return ST_OK, span.k1
 
 
 # closed_loop with armftc's own laws fixed: module-level kernels that numba caches on disk.

@@ -63,13 +63,19 @@ class Fused:
 
     @classmethod
     def build(cls, plant, controller, reference, noise=None) -> "Fused | None":
+        cargs = controller_args(controller)
+        return None if cargs is None else cls.build_parts(plant, cargs, reference, noise)
+
+    @classmethod
+    def build_parts(cls, plant, cargs, reference, noise=None) -> "Fused | None":
+        """:meth:`build` with the controller's kernel arguments ``cargs`` given (a
+        :class:`~armftc.controllers.compiled.ControllerKernel`)."""
         from armftc.model.disturbances import compiled_disturbance
         from armftc.model.references import compiled_reference
 
         pargs = plant.kernel_args() if hasattr(plant, "kernel_args") else None
-        cargs = controller_args(controller)
         rargs, dargs = compiled_reference(reference), compiled_disturbance(plant.disturbance)
-        if pargs is None or cargs is None or rargs is None or dargs is None:
+        if pargs is None or rargs is None or dargs is None:
             return None
         return cls(plant, pargs, cargs, rargs, dargs, noise)
 

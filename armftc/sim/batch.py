@@ -170,10 +170,34 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
 
     results: list = [None] * len(runs)
     errors: list = [None] * len(runs)
+    from armftc.sim.vector import is_vector_controller
+    vector: dict = {}                 # the runs of each vector controller: one lockstep each
+    for i, r in enumerate(runs):
+        if is_vector_controller(r.controller):
+            vector.setdefault(id(r.controller), []).append(i)
+    wall0 = time.perf_counter()
+    vsteps = 0
+    for idx in vector.values():
+        got = _lockstep_batch(plant, [runs[i] for i in idx], duration, base, dt, threads, run,
+                              options)
+        for i, res, err in zip(idx, got.results, got.errors):
+            results[i], errors[i] = res, err
+        vsteps += got.control_steps
+        if progress is not None:
+            progress(sum(r is not None for r in results), len(runs))
+    if vector:
+        done_v = {i for idx in vector.values() for i in idx}
+        rest = [i for i in range(len(runs)) if i not in done_v]
+        if not rest:
+            return BatchResult(results, errors, time.perf_counter() - wall0,
+                               min(threads, max(len(v) for v in vector.values())), vsteps)
+        order = iter(rest)
+    else:
+        order = iter(range(len(runs)))
     steps = [0] * len(runs)
-    done = [0]
+    done = [sum(r is not None for r in results)]
     lock = threading.Lock()
-    queue = iter(range(len(runs)))
+    queue = order
     stop = threading.Event()          # set on Ctrl-C: the threads take no further vehicle
 
     def worker() -> None:
@@ -199,7 +223,6 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
             if progress is not None:
                 progress(n, len(runs))
 
-    wall0 = time.perf_counter()
     if threads == 1:
         worker()
     else:
@@ -212,4 +235,34 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
                 stop.set()
                 raise
     wall = time.perf_counter() - wall0
-    return BatchResult(results, errors, wall, threads, int(sum(steps)))
+    return BatchResult(results, errors, wall, threads, int(sum(steps)) + vsteps)
+
+
+def _lockstep_batch(plant, runs, duration, base, dt, threads, run, options):
+    """simulate_batch with one vector controller for all runs: the lockstep engine
+    (:mod:`armftc.sim.vector`), every vehicle its own plant."""
+    from armftc.sim.factory import PlantOptions, plant_builder
+    from armftc.sim.vector import Lockstep, fly
+
+    controller = runs[0].controller
+    build = plant_builder(plant, base, dt=dt,
+                          options=PlantOptions() if options is None else options)[0]
+    plants = []
+    for r in runs:
+        p = build(base if r.params is None else r.params)
+        if r.disturbance is not None:
+            p.disturbance = r.disturbance
+        p.reset(eta=r.reference(0.0).eta if r.eta0 is None else r.eta0, nu=r.nu0)
+        plants.append(p)
+    wall0 = time.perf_counter()
+    engine = Lockstep(plants, [r.reference for r in runs], duration, run=run,
+                      name=getattr(controller, "name", type(controller).__name__),
+                      telemetry_widths=getattr(controller, "telemetry_widths", {}),
+                      sensor_noise=[r.sensor_noise for r in runs], threads=threads)
+    try:
+        results = fly(engine, controller)
+    finally:
+        engine.close()
+    wall = time.perf_counter() - wall0
+    steps = sum(int(r.online.get("steps", 0)) for r in results)
+    return BatchResult(results, list(engine.errors), wall, threads, steps)

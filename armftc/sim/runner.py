@@ -379,6 +379,9 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
       ValueError: bad arguments.
       SimulationDivergedError: non-finite state or command (after observers were closed).
     """
+    from armftc.sim.vector import SingleVehicle, is_vector_controller
+    if is_vector_controller(controller):
+        controller = SingleVehicle(controller, plant)
     run = _check_arguments(duration, controller, recording, run, sensor_noise)
     decimation, window = run.decimation, run.window
     reach_threshold, capsize_deg = run.reach_threshold, run.capsize_deg

@@ -1,0 +1,137 @@
+"""N vehicles in lockstep: the closed loop of :mod:`armftc.engine.loop` cut at the control
+law, so that a controller outside the engine (NumPy, PyTorch, a policy) computes the
+commands of all N vehicles at once, once per control period.
+
+Per control step k, for the vehicles ``lo .. hi - 1`` whose ``active`` flag is set:
+
+* :func:`observe_many` (or :func:`observe_many_armftc`, :func:`observe_many_rise`, which
+  also run the vehicle's own compiled law, for a controller that corrects it) is
+  :func:`armftc.engine.loop.observe` of each vehicle, its read-out copied into row i of
+  ``obs`` (layout ``O_*``);
+* the caller computes the commands ``tau`` (N, 4);
+* :func:`advance_many` is :func:`armftc.engine.loop.advance` of each vehicle under
+  ``tau[i]``: its row, its plant over one control period, its statistics; its status goes
+  to ``status[i]``.
+
+These are the functions ``closed_loop`` calls, in the same order, so that a vehicle flies
+here exactly what ``simulate`` flies with the same commands, bit for bit. Each vehicle is a
+:data:`armftc.engine.layout.Vehicle` bundle in a numba typed List; a thread takes a slice of
+it (the kernels release the GIL).
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from armftc.engine import kernels as K
+from armftc.engine._base import _jit
+from armftc.engine.layout import BUF_LAW_CODE, BUF_TAU, PLANT_MUJOCO, ST_TIME_BACKWARDS
+from armftc.engine.loop import advance, observe, seen, views
+
+#: columns of a row of ``obs``: what the controller sees (with sensor noise: the noisy
+#: pose, pose rate and body velocity; else the true ones), the true pose, pose rate and
+#: 4-DOF body velocity, roll-pitch-yaw, the 6-DOF body velocity [u v w p q r] (the 4-DOF
+#: plants: p = q = 0), the reference and its two derivatives
+(O_SEEN_ETA, O_SEEN_ETA_DOT, O_SEEN_NU, O_ETA, O_ETA_DOT, O_NU4, O_RPY, O_NU6, O_REF,
+ O_REF_DOT, O_REF_DDOT, OBS_SIZE) = 0, 4, 8, 12, 16, 20, 24, 27, 33, 37, 41, 45
+
+
+@_jit
+def _write_obs(v, bv, o):
+    buf = v.out.buf
+    se, sd, sn = seen(bv, v.sig.noise_on)
+    for i in range(4):
+        o[O_SEEN_ETA + i] = se[i]
+        o[O_SEEN_ETA_DOT + i] = sd[i]
+        o[O_SEEN_NU + i] = sn[i]
+        o[O_ETA + i] = buf[i]
+        o[O_ETA_DOT + i] = buf[4 + i]
+        o[O_NU4 + i] = buf[8 + i]
+        o[O_REF + i] = buf[16 + i]
+        o[O_REF_DOT + i] = buf[20 + i]
+        o[O_REF_DDOT + i] = buf[24 + i]
+    for i in range(3):
+        o[O_RPY + i] = buf[12 + i]
+    if v.plant.kind == PLANT_MUJOCO:
+        nu6 = K.mj_nu6(v.plant.mujoco.ws)
+        for i in range(6):
+            o[O_NU6 + i] = nu6[i]
+        if v.plant.mujoco.nv != 6:
+            o[O_NU6 + 3] = 0.0
+            o[O_NU6 + 4] = 0.0
+    else:
+        q = v.plant.simplified.state
+        o[O_NU6] = q[4]
+        o[O_NU6 + 1] = q[5]
+        o[O_NU6 + 2] = q[6]
+        o[O_NU6 + 3] = 0.0
+        o[O_NU6 + 4] = 0.0
+        o[O_NU6 + 5] = q[7]
+
+
+@_jit
+def observe_many(vs, lo, hi, k, active, obs):
+    """The read-out of control step k of vehicles lo .. hi - 1 (the active ones) into
+    ``obs`` (N, OBS_SIZE)."""
+    for i in range(lo, hi):
+        if active[i]:
+            v = vs[i]
+            bv = views(v.out.buf)
+            observe(k, v.span, v.plant, v.sig, bv)
+            _write_obs(v, bv, obs[i])
+
+
+@nb.njit(nogil=True, error_model="numpy")
+def observe_many_law(vs, lo, hi, k, active, obs, tau0, code, law):
+    """:func:`observe_many`, then each vehicle's compiled ``law`` on what it sees, its
+    command in ``tau0[i]`` and its return code in ``code[i]`` (0: ok)."""
+    for i in range(lo, hi):
+        if active[i]:
+            v = vs[i]
+            buf = v.out.buf
+            bv = views(buf)
+            t = observe(k, v.span, v.plant, v.sig, bv)
+            _write_obs(v, bv, obs[i])
+            eta, eta_dot, nu4 = seen(bv, v.sig.noise_on)
+            tau = bv[7]
+            bad = law(t, eta, eta_dot, nu4, bv[4], bv[5], bv[6], v.plant.tau_max,
+                      v.la.params, v.la.state, tau)
+            code[i] = bad
+            if bad:
+                buf[BUF_LAW_CODE] = bad
+            for a in range(4):
+                tau0[i, a] = tau[a]
+
+
+@_jit
+def observe_many_armftc(vs, lo, hi, k, active, obs, tau0, code):
+    observe_many_law(vs, lo, hi, k, active, obs, tau0, code, K.armftc_law)
+
+
+@_jit
+def observe_many_rise(vs, lo, hi, k, active, obs, tau0, code):
+    observe_many_law(vs, lo, hi, k, active, obs, tau0, code, K.rise_law)
+
+
+@_jit
+def advance_many(vs, lo, hi, k, active, tau, status):
+    """Control step k of vehicles lo .. hi - 1 (the active ones) under ``tau[i]`` (N, 4),
+    after :func:`observe_many`: each one's status (armftc.engine.layout.STATUS) in
+    ``status[i]``."""
+    for i in range(lo, hi):
+        if active[i]:
+            v = vs[i]
+            buf = v.out.buf
+            for a in range(4):
+                buf[BUF_TAU + a] = tau[i, a]
+            t = v.span.t0 + k * v.span.control_dt
+            bv = views(buf)
+            bv[14][:] = np.nan
+            status[i] = advance(k, t, v.span, v.plant, v.la, v.sig, v.out, bv)
+
+
+#: the observing kernel of a built-in law a vector controller corrects (``residual``)
+LAW_OBSERVERS = {K.armftc_law: observe_many_armftc, K.rise_law: observe_many_rise}
+#: the status of a vehicle whose law said time went backwards
+LAW_FAILED = ST_TIME_BACKWARDS

@@ -1,0 +1,252 @@
+"""The lockstep engine and vector controllers (armftc.sim.vector, armftc.engine.lockstep).
+
+The engine's promise is that each of N vehicles flies exactly what ``simulate`` flies under
+the same commands. Two independent checks hold it to that: a NumPy PD over N vehicles
+against the compiled PD (examples/pd_controller.py) flown alone by ``simulate``'s compiled
+loop, and the built-in laws driven through the engine's law path (a zero correction)
+against ``simulate`` with the same law, with thrusters, a current and sensor noise.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import armftc
+from armftc.controllers import make_controller
+from armftc.errors import SimulationDivergedError
+from armftc.sim.batch import BatchRun, simulate_batch
+from armftc.sim.factory import PlantOptions, make_vehicle_plant
+from armftc.sim.vector import Lockstep, VectorController, fly
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+from examples.pd_controller import PD  # noqa: E402
+from examples.vector_pd import VectorPD  # noqa: E402
+
+FIELDS = ("t", "eta", "eta_dot", "eta_d", "eta_d_dot", "e", "tau_cmd", "tau_applied",
+          "tau_disturbance", "nu", "position", "quat", "rpy")
+WALL = ("wall_time_s", "wall_time_total_s", "realtime_factor")
+
+
+def _same(a, b):
+    assert a.n == b.n
+    for f in FIELDS:
+        np.testing.assert_array_equal(getattr(a, f)[:a.n], getattr(b, f)[:b.n], err_msg=f)
+    assert a.telemetry.keys() == b.telemetry.keys()
+    for k in a.telemetry:
+        np.testing.assert_array_equal(a.telemetry[k][:a.n], b.telemetry[k][:b.n], err_msg=k)
+    assert a.extras.keys() == b.extras.keys()
+    for k in a.extras:
+        np.testing.assert_array_equal(a.extras[k][:a.n], b.extras[k][:b.n], err_msg=k)
+    ma = {k: v for k, v in a.metrics.items() if k not in WALL}
+    mb = {k: v for k, v in b.metrics.items() if k not in WALL}
+    assert ma.keys() == mb.keys()
+    for k in ma:
+        if isinstance(ma[k], str) or ma[k] is None:
+            assert k == "controller" or ma[k] == mb[k], k
+        else:
+            np.testing.assert_array_equal(np.asarray(ma[k], dtype=float),
+                                          np.asarray(mb[k], dtype=float), err_msg=k)
+
+
+def _vehicles(n):
+    """n different vehicles and starts: masses and drag scaled, the start moved."""
+    base = armftc.AUVParams()
+    out = []
+    for i in range(n):
+        f = 1.0 + 0.15 * (i - 1)
+        p = dataclasses.replace(base, mass=base.mass * f,
+                                linear_damping=tuple(v * (2.0 - f) for v in
+                                                     base.linear_damping))
+        out.append((p, (0.1 * i, 1.0 - 0.2 * i, 0.05 * i, 0.1 * i)))
+    return out
+
+
+@pytest.mark.parametrize("plant", ["simplified", "mujoco-4dof", "mujoco"])
+@pytest.mark.parametrize("threads", [1, 2])
+def test_numpy_pd_in_lockstep_flies_the_compiled_pd_bit_for_bit(plant, threads):
+    """Three vehicles of different masses, drag and starts under the paper's disturbance:
+    each one's rows, telemetry and metrics equal those of the compiled PD flown alone by
+    simulate's compiled loop. A wrong column of the read-out, a command handed to the wrong
+    vehicle, a clock off by one period or a statistic fed the wrong s fails it."""
+    runs = [BatchRun(None, params=p, eta0=eta0, disturbance=armftc.PaperDisturbance())
+            for p, eta0 in _vehicles(3)]
+    pd = VectorPD()
+    for r in runs:
+        r.controller = pd
+    batch = simulate_batch(plant, runs, 0.6, threads=threads,
+                           run=armftc.RunOptions(decimation=3))
+    assert batch.errors == [None] * 3
+    for r, got in zip(runs, batch.results):
+        alone = armftc.make_plant(plant, r.params)
+        want = armftc.simulate(alone, PD(), armftc.Helix(), 0.6,
+                               disturbance=armftc.PaperDisturbance(), eta0=r.eta0,
+                               run=armftc.RunOptions(decimation=3))
+        _same(got, want)
+        assert got.controller == "vector-pd"
+    # the vehicles differ, so a command or a read-out handed to the wrong one would show
+    assert not np.array_equal(batch.results[0].eta, batch.results[1].eta)
+
+
+@pytest.mark.parametrize("law", ["armftc", "known", "rise"])
+def test_the_law_path_with_no_correction_is_simulate_with_the_law(law):
+    """The BlueROV2 Heavy on its thrusters, in a Gauss-Markov current, with sensor noise:
+    the engine running each vehicle's compiled law (the residual path, correction zero)
+    equals simulate with that law, rows, telemetry (the law's), extras and metrics."""
+    from armftc.model.environment import SensorNoise
+    opts = PlantOptions(vehicle="bluerov2-heavy", actuators="thrusters",
+                        current=(0.2, -0.1, 0.0), current_tau=5.0, current_sigma=0.05,
+                        seed=3)
+    noise = [SensorNoise(sigma=(0.02,) * 4 + (0.01,) * 4, seed=s) for s in (7, 8)]
+    ref = armftc.vehicles.presets.preset("bluerov2-heavy").helix
+    plants, laws = [], []
+    for _ in range(2):
+        p, _v = make_vehicle_plant("mujoco", options=opts)
+        p.reset(eta=ref(0.0).eta)
+        plants.append(p)
+        laws.append(make_controller(law, p.params))
+    engine = Lockstep(plants, [ref, ref], 0.5, laws=laws, sensor_noise=noise, threads=2)
+    got = fly(engine)
+    for i in range(2):
+        alone, _v = make_vehicle_plant("mujoco", options=opts)
+        want = armftc.simulate(alone, make_controller(law, alone.params), ref, 0.5,
+                               sensor_noise=noise[i])
+        _same(got[i], want)
+        assert "seen_eta" in got[i].extras and "thrust" in got[i].extras
+
+
+class _NanAfter(VectorController):
+    """A PD whose command of vehicle ``bad`` turns NaN at t >= t_nan."""
+
+    name = "nan-after"
+
+    def __init__(self, bad, t_nan):
+        self.pd, self.bad, self.t_nan = VectorPD(), bad, t_nan
+
+    def __call__(self, t, states, references):
+        tau = self.pd(t, states, references)
+        if t >= self.t_nan:
+            tau[self.bad] = np.nan
+        return tau
+
+
+def test_a_vehicle_that_diverges_stops_alone_and_the_others_go_on():
+    """Vehicle 1's command turns NaN at t = 0.2 s: it stops there with the error simulate
+    raises for a non-finite command, its rows up to that step kept; vehicles 0 and 2 fly
+    the whole run, equal to their runs alone."""
+    runs = [BatchRun(None, params=p, eta0=eta0) for p, eta0 in _vehicles(3)]
+    c = _NanAfter(1, 0.2)
+    for r in runs:
+        r.controller = c
+    batch = simulate_batch("mujoco", runs, 0.5, threads=2)
+    assert batch.failed() == [1]
+    err = batch.errors[1]
+    assert isinstance(err, SimulationDivergedError) and "non-finite command" in str(err)
+    assert batch.results[1].n == 200 and batch.results[1].online["steps"] == 200
+    assert batch.results[1].error.startswith("SimulationDivergedError")
+    for i in (0, 2):
+        alone = armftc.make_plant("mujoco", runs[i].params)
+        want = armftc.simulate(alone, PD(), armftc.Helix(), 0.5,
+                               eta0=runs[i].eta0)
+        got = batch.results[i]
+        for f in FIELDS:
+            np.testing.assert_array_equal(getattr(got, f), getattr(want, f), err_msg=f)
+    # and the stopped vehicle's rows are those of the same run before it failed
+    alone = armftc.make_plant("mujoco", runs[1].params)
+    want = armftc.simulate(alone, PD(), armftc.Helix(), 0.5, eta0=runs[1].eta0)
+    np.testing.assert_array_equal(batch.results[1].eta[:200], want.eta[:200])
+
+
+def test_a_vector_controller_alone_is_the_same_vehicle_as_in_the_batch():
+    """simulate with a vector controller (one vehicle through the Python loop) equals that
+    vehicle's run in the lockstep engine, and the engine's attitude and 6-DOF velocity
+    columns are the plant's own read-outs."""
+    seen = {}
+
+    class Probe(VectorPD):
+        def __call__(self, t, states, references):
+            if t == 0.0 and states.eta.shape[0] == 1:
+                seen["rpy"], seen["nu6"] = states.rpy.copy(), states.nu6.copy()
+            return super().__call__(t, states, references)
+
+    p, eta0 = _vehicles(2)[1]
+    nu0 = (0.3, -0.2, 0.1, 0.05, -0.04, 0.2)
+    batch = simulate_batch("mujoco", [BatchRun(Probe(), params=p, eta0=eta0, nu0=nu0)], 0.3)
+    plant = armftc.make_plant("mujoco", p)
+    alone = armftc.simulate(plant, Probe(), armftc.Helix(), 0.3, eta0=eta0, nu0=nu0)
+    _same(batch.results[0], alone)
+    plant.reset(eta=eta0, nu=nu0)
+    np.testing.assert_allclose(seen["nu6"][0], nu0, atol=1e-12)
+    np.testing.assert_array_equal(seen["rpy"][0], plant.rpy)
+
+
+def test_a_batch_mixes_vector_and_per_vehicle_controllers():
+    """Runs 0 and 2 share a vector PD, run 3 has its own, run 1 is ARM-FTC: each result is
+    that run alone, in the order of the runs."""
+    pd, other = VectorPD(), VectorPD(kp=60.0)
+    vehicles = _vehicles(4)
+    ctl = [pd, make_controller("armftc"), pd, other]
+    runs = [BatchRun(c, params=p, eta0=e) for c, (p, e) in zip(ctl, vehicles)]
+    batch = simulate_batch("mujoco", runs, 0.3, threads=2)
+    assert batch.errors == [None] * 4
+    solo = [PD(), make_controller("armftc"), PD(), PD(kp=60.0)]
+    for r, c, got in zip(runs, solo, batch.results):
+        want = armftc.simulate(armftc.make_plant("mujoco", r.params), c, armftc.Helix(), 0.3,
+                               eta0=r.eta0)
+        for f in FIELDS:
+            np.testing.assert_array_equal(getattr(got, f), getattr(want, f), err_msg=f)
+    assert batch.control_steps == 4 * 300
+
+
+def test_bad_vector_input_is_a_value_error():
+
+    class Wrong(VectorController):
+        def __call__(self, t, states, references):
+            return np.zeros((len(states.eta), 3))
+
+    with pytest.raises(ValueError, match=r"returned shape \(2, 3\); expected \(2, 4\)"):
+        w = Wrong()
+        simulate_batch("simplified", [BatchRun(w), BatchRun(w)], 0.1)
+    p = armftc.make_plant("simplified")
+    with pytest.raises(ValueError, match="window"):
+        Lockstep([p], [armftc.Helix()], 1.0, run=armftc.RunOptions(window=10))
+    with pytest.raises(ValueError, match="references: expected 1"):
+        Lockstep([p], [armftc.Helix()] * 2, 1.0)
+    engine = Lockstep([p], [armftc.Helix()], 1.0)
+    with pytest.raises(ValueError, match="call observe"):
+        engine.advance(np.zeros((1, 4)))
+    engine.observe()
+    with pytest.raises(ValueError, match=r"tau: expected shape \(1, 4\)"):
+        engine.advance(np.zeros(4))
+
+
+def test_a_campaign_of_a_vector_controller_gives_the_rows_of_the_compiled_one():
+    """A campaign of examples/vector_pd.py (its runs flown together in the lockstep engine)
+    gives the same metrics, run by run, as the same campaign of the compiled PD: the
+    campaign builds one controller per run, and the batch must still give each drawn
+    vehicle its own parameters and its own result."""
+    import json
+
+    from armftc.campaign.run import run_chunk
+    from armftc.campaign.spec import CampaignSpec
+
+    def spec(controller):
+        return CampaignSpec.from_dict({
+            "draws": 4, "duration": 0.4, "seed": 5,
+            "grid": {"plant": ["mujoco"], "controller": [controller]},
+            "uncertainty": {"mass": {"relative": 0.2},
+                            "linear_damping": {"relative": 0.2}}})
+
+    vec = run_chunk(spec(f"{ROOT / 'examples' / 'vector_pd.py'}:VectorPD"), range(4),
+                    threads=2)
+    pd = run_chunk(spec(f"{ROOT / 'examples' / 'pd_controller.py'}:PD"), range(4))
+    for a, b in zip(vec, pd):
+        ma, mb = json.loads(a["metrics_json"]), json.loads(b["metrics_json"])
+        ma.pop("controller"), mb.pop("controller")
+        assert ma == mb and a["outcome"] == b["outcome"]
+    assert len({r["metrics_json"] for r in vec}) == 4          # four different vehicles
