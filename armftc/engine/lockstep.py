@@ -2,7 +2,9 @@
 law, so that a controller outside the engine (NumPy, PyTorch, a policy) computes the
 commands of all N vehicles at once, once per control period.
 
-Per control step k, for the vehicles ``lo .. hi - 1`` whose ``active`` flag is set:
+Per control period, for the vehicles ``lo .. hi - 1`` whose ``active`` flag is set, each at
+its own control step ``ks[i]`` (a vehicle reset in the middle of the others' runs starts
+again at 0):
 
 * :func:`observe_many` (or :func:`observe_many_armftc`, :func:`observe_many_rise`, which
   also run the vehicle's own compiled law, for a controller that corrects it) is
@@ -71,19 +73,19 @@ def _write_obs(v, bv, o):
 
 
 @_jit
-def observe_many(vs, lo, hi, k, active, obs):
-    """The read-out of control step k of vehicles lo .. hi - 1 (the active ones) into
+def observe_many(vs, lo, hi, ks, active, obs):
+    """The read-out of control step ks[i] of vehicles lo .. hi - 1 (the active ones) into
     ``obs`` (N, OBS_SIZE)."""
     for i in range(lo, hi):
         if active[i]:
             v = vs[i]
             bv = views(v.out.buf)
-            observe(k, v.span, v.plant, v.sig, bv)
+            observe(ks[i], v.span, v.plant, v.sig, bv)
             _write_obs(v, bv, obs[i])
 
 
 @nb.njit(nogil=True, error_model="numpy")
-def observe_many_law(vs, lo, hi, k, active, obs, tau0, code, law):
+def observe_many_law(vs, lo, hi, ks, active, obs, tau0, code, law):
     """:func:`observe_many`, then each vehicle's compiled ``law`` on what it sees, its
     command in ``tau0[i]`` and its return code in ``code[i]`` (0: ok)."""
     for i in range(lo, hi):
@@ -91,7 +93,7 @@ def observe_many_law(vs, lo, hi, k, active, obs, tau0, code, law):
             v = vs[i]
             buf = v.out.buf
             bv = views(buf)
-            t = observe(k, v.span, v.plant, v.sig, bv)
+            t = observe(ks[i], v.span, v.plant, v.sig, bv)
             _write_obs(v, bv, obs[i])
             eta, eta_dot, nu4 = seen(bv, v.sig.noise_on)
             tau = bv[7]
@@ -105,30 +107,34 @@ def observe_many_law(vs, lo, hi, k, active, obs, tau0, code, law):
 
 
 @_jit
-def observe_many_armftc(vs, lo, hi, k, active, obs, tau0, code):
-    observe_many_law(vs, lo, hi, k, active, obs, tau0, code, K.armftc_law)
+def observe_many_armftc(vs, lo, hi, ks, active, obs, tau0, code):
+    observe_many_law(vs, lo, hi, ks, active, obs, tau0, code, K.armftc_law)
 
 
 @_jit
-def observe_many_rise(vs, lo, hi, k, active, obs, tau0, code):
-    observe_many_law(vs, lo, hi, k, active, obs, tau0, code, K.rise_law)
+def observe_many_rise(vs, lo, hi, ks, active, obs, tau0, code):
+    observe_many_law(vs, lo, hi, ks, active, obs, tau0, code, K.rise_law)
 
 
 @_jit
-def advance_many(vs, lo, hi, k, active, tau, status):
-    """Control step k of vehicles lo .. hi - 1 (the active ones) under ``tau[i]`` (N, 4),
-    after :func:`observe_many`: each one's status (armftc.engine.layout.STATUS) in
-    ``status[i]``."""
+def advance_many(vs, lo, hi, ks, active, tau, status):
+    """Control step ks[i] of vehicles lo .. hi - 1 (the active ones) under ``tau[i]``
+    (N, 4), after :func:`observe_many`: each one's status (armftc.engine.layout.STATUS) in
+    ``status[i]``; ks[i] goes on by one where it is 0."""
     for i in range(lo, hi):
         if active[i]:
             v = vs[i]
             buf = v.out.buf
             for a in range(4):
                 buf[BUF_TAU + a] = tau[i, a]
+            k = ks[i]
             t = v.span.t0 + k * v.span.control_dt
             bv = views(buf)
             bv[14][:] = np.nan
-            status[i] = advance(k, t, v.span, v.plant, v.la, v.sig, v.out, bv)
+            st = advance(k, t, v.span, v.plant, v.la, v.sig, v.out, bv)
+            status[i] = st
+            if st == 0:
+                ks[i] = k + 1
 
 
 #: the observing kernel of a built-in law a vector controller corrects (``residual``)

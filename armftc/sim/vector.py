@@ -126,13 +126,9 @@ class Lockstep:
                  threads: int | None = None):
         from numba.typed import List
 
-        from armftc.controllers.compiled import ControllerKernel
-        from armftc.engine import layout as Y
         from armftc.engine import lockstep as LS
-        from armftc.engine import loop as L
-        from armftc.sim.adapter import Fused, controller_args
         from armftc.sim.batch import _check_threads
-        from armftc.sim.runner import _new_result, control_steps, run_options
+        from armftc.sim.runner import control_steps, run_options
 
         plants, references = list(plants), list(references)
         n = len(plants)
@@ -170,51 +166,19 @@ class Lockstep:
         self.decimation = run.decimation
         self.run_opts = run
         self.plants = plants
-        named = _Named(name)
-        self._fused, self._results, self._acc = [], [], []
-        vs = List()
-        law_fn = None
+        self._named = _Named(name)
+        self._fused, self._results, self._acc = [None] * n, [None] * n, [None] * n
+        self._vs = List()
+        self._law_fn = None
         for i, (p, ref) in enumerate(zip(plants, references)):
-            if not hasattr(p, "kernel_args"):
-                raise ValueError(f"plants[{i}]: {type(p).__name__} has no compiled step; the "
-                                 "lockstep engine runs armftc's plants")
-            if p.dt != dt or p.t != 0.0:
-                raise ValueError(f"plants[{i}]: expected step {dt} s and t = 0 (reset), got "
-                                 f"{p.dt} s and t = {p.t}")
-            if self.laws is not None:
-                cargs = controller_args(self.laws[i])
-                if cargs is None:
-                    raise ValueError(f"laws[{i}]: expected a compiled controller (ARM-FTC, "
-                                     "the known variant, RISE)")
-                if law_fn is None:
-                    law_fn = cargs.law
-                elif cargs.law is not law_fn:
-                    raise ValueError("laws: every vehicle must run the same law")
-                self.laws[i].reset()
-            else:
-                cargs = ControllerKernel(None, np.zeros(1), self.cs[i], dict(layout))
-            fused = Fused.build_parts(p, cargs, ref, noise[i])
-            if fused is None:
-                raise ValueError(f"vehicle {i}: its reference and disturbance must be "
-                                 "armftc's own (Helix, Constant; the paper's disturbance)")
-            result, rows, _ = _new_result(p, named, fused, n_rows, run.decimation, None,
-                                          control_dt, duration, noise[i])
-            acc = L.new_acc()
-            fused.steps[0] = p.steps_taken
-            vs.append(Y.Vehicle(
-                Y.Span(0, n_rows, n_rows, run.decimation, p.t, control_dt, substeps, dt,
-                       fused.steps),
-                fused.pargs, Y.LawArgs(cargs.params, cargs.state, fused.tel_idx, fused.s_lo),
-                fused.signals,
-                Y.Outputs(fused.c_ext, run.reach_threshold, math.radians(run.capsize_deg),
-                          rows, 0, acc, fused.buf)))
-            self._fused.append(fused)
-            self._results.append(result)
-            self._acc.append(acc)
+            if p.dt != dt:
+                raise ValueError(f"plants[{i}]: expected step {dt} s, got {p.dt} s")
+            self._vs.append(self._vehicle(i, p, ref, None if self.laws is None else
+                                          self.laws[i], noise[i]))
+        law_fn = self._law_fn
         if law_fn is not None and law_fn not in LS.LAW_OBSERVERS:
             raise ValueError("laws: the lockstep engine corrects armftc's own laws only")
         self._observe_law = None if law_fn is None else LS.LAW_OBSERVERS[law_fn]
-        self._vs = vs
         self._ls = LS
         self.obs = np.zeros((n, LS.OBS_SIZE))
         self.tau0 = np.zeros((n, 4))
@@ -223,8 +187,9 @@ class Lockstep:
         self.active = np.ones(n, dtype=np.bool_)
         self.stopped_at = np.full(n, -1, dtype=np.int64)   # the control step that failed
         self.errors: list = [None] * n
-        self.k = 0
-        self.t0 = plants[0].t
+        self.k = 0                                        # control periods run
+        self.ks = np.zeros(n, dtype=np.int64)             # each vehicle's control step
+        self.t0 = 0.0
         threads = min(_check_threads(threads), n)
         bounds = np.linspace(0, n, threads + 1).round().astype(int)
         self._slices = [(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
@@ -233,6 +198,67 @@ class Lockstep:
         self._lock = threading.Lock()
         self._observed = False
         self._finished = False
+
+    def _vehicle(self, i, p, ref, law, noise):
+        """Vehicle i's bundle (armftc.engine.layout.Vehicle), its result and statistics."""
+        from armftc.controllers.compiled import ControllerKernel
+        from armftc.engine import layout as Y
+        from armftc.engine import loop as L
+        from armftc.sim.adapter import Fused, controller_args
+        from armftc.sim.runner import _new_result
+
+        if not hasattr(p, "kernel_args"):
+            raise ValueError(f"plants[{i}]: {type(p).__name__} has no compiled step; the "
+                             "lockstep engine runs armftc's plants")
+        if p.t != 0.0:
+            raise ValueError(f"plants[{i}]: expected a plant reset to t = 0, got t = {p.t}")
+        if law is not None:
+            cargs = controller_args(law)
+            if cargs is None:
+                raise ValueError(f"laws[{i}]: expected a compiled controller (ARM-FTC, the "
+                                 "known variant, RISE)")
+            if self._law_fn is None:
+                self._law_fn = cargs.law
+            elif cargs.law is not self._law_fn:
+                raise ValueError("laws: every vehicle must run the same law")
+            law.reset()
+        else:
+            self.cs[i] = 0.0
+            cargs = ControllerKernel(None, np.zeros(1), self.cs[i], dict(self.telemetry_layout))
+        fused = Fused.build_parts(p, cargs, ref, noise)
+        if fused is None:
+            raise ValueError(f"vehicle {i}: its reference and disturbance must be armftc's "
+                             "own (Helix, Constant; the paper's disturbance)")
+        run = self.run_opts
+        result, rows, _ = _new_result(p, self._named, fused, self.n_rows, run.decimation, None,
+                                      self.control_dt, self.n_rows * self.control_dt, noise)
+        acc = L.new_acc()
+        fused.steps[0] = p.steps_taken
+        self._fused[i], self._results[i], self._acc[i] = fused, result, acc
+        return Y.Vehicle(
+            Y.Span(0, self.n_rows, self.n_rows, run.decimation, 0.0, self.control_dt,
+                   self.substeps, p.dt, fused.steps),
+            fused.pargs, Y.LawArgs(cargs.params, cargs.state, fused.tel_idx, fused.s_lo),
+            fused.signals,
+            Y.Outputs(fused.c_ext, run.reach_threshold, math.radians(run.capsize_deg), rows, 0,
+                      acc, fused.buf))
+
+    def replace(self, i: int, plant, reference, *, law=None, sensor_noise=None) -> None:
+        """Start vehicle i again at control step 0 on ``plant`` (reset to t = 0), the
+        others where they are: an episode's reset in a vector environment."""
+        if (law is None) != (self.laws is None):
+            raise ValueError("replace: give a law exactly when the engine runs laws")
+        if plant.dt != self.plants[0].dt:
+            raise ValueError(f"plant: expected step {self.plants[0].dt} s, got {plant.dt} s")
+        self._vs[i] = self._vehicle(i, plant, reference, law, sensor_noise)
+        self.plants[i] = plant
+        if law is not None:
+            self.laws[i] = law
+        self.ks[i] = 0
+        self.active[i] = True
+        self.stopped_at[i] = -1
+        self.status[i] = 0
+        self.errors[i] = None
 
     # ------------------------------------------------------------------ per period
     @property
@@ -259,9 +285,10 @@ class Lockstep:
             raise ValueError(f"the run is over (control step {self.k} of {self.n_rows})")
         LS = self._ls
         if self._observe_law is None:
-            self._each(LS.observe_many, self.k, self.active, self.obs)
+            self._each(LS.observe_many, self.ks, self.active, self.obs)
         else:
-            self._each(self._observe_law, self.k, self.active, self.obs, self.tau0, self._code)
+            self._each(self._observe_law, self.ks, self.active, self.obs, self.tau0,
+                       self._code)
             bad = self.active & (self._code != 0)
             for i in np.flatnonzero(bad):
                 self._stop(int(i), LS.LAW_FAILED)
@@ -300,7 +327,7 @@ class Lockstep:
             raise ValueError(f"tau: expected shape ({self.n}, 4) body-frame [X, Y, Z, N], got "
                              f"{tau.shape}")
         self.status[:] = 0
-        self._each(self._ls.advance_many, self.k, self.active, tau, self.status)
+        self._each(self._ls.advance_many, self.ks, self.active, tau, self.status)
         for i in np.flatnonzero(self.active & (self.status != 0)):
             self._stop(int(i), int(self.status[i]))
         self.k += 1
@@ -309,11 +336,11 @@ class Lockstep:
 
     def _stop(self, i: int, status: int) -> None:
         self.active[i] = False
-        self.stopped_at[i] = self.k
+        self.stopped_at[i] = self.ks[i]
         self.status[i] = status
         f = self._fused[i]
         self._advanced(i, status)
-        self.errors[i] = f.error(status, self.k, self._results[i].controller)
+        self.errors[i] = f.error(status, int(self.ks[i]), self._results[i].controller)
 
     def _advanced(self, i: int, status: int) -> None:
         """Hand the plant its clock and last forces back, as Fused.run does."""
@@ -322,7 +349,7 @@ class Lockstep:
         steps = int(f.steps[0])
         if status in (Y.ST_MUJOCO_WARNING, Y.ST_NOT_POSITIVE_DEFINITE):
             steps -= 1
-        took = self.k > 0 or status
+        took = self.ks[i] > 0 or status
         f.plant.kernel_advanced(steps, f.buf[Y.BUF_TAU:Y.BUF_TAU + 12] if took else None)
 
     # ------------------------------------------------------------------ the end
@@ -340,7 +367,7 @@ class Lockstep:
         out = []
         d = self.decimation
         for i, (r, acc) in enumerate(zip(self._results, self._acc)):
-            k_end = self.k if self.stopped_at[i] < 0 else int(self.stopped_at[i])
+            k_end = int(self.ks[i])
             r.n = (k_end + d - 1) // d          # the rows of the steps finished, as simulate
             if self.errors[i] is not None:
                 e = self.errors[i]
