@@ -137,6 +137,83 @@ def advance_many(vs, lo, hi, ks, active, tau, status):
                 ks[i] = k + 1
 
 
+@_jit
+def hold_many(vs, lo, hi, ks, active, tau, obs, status):
+    """One control period of vehicles lo .. hi - 1 (the active ones) under ``tau[i]``, then
+    the read-out of the next step into ``obs``: :func:`advance_many` and
+    :func:`observe_many` in one pass (a vector environment's step)."""
+    for i in range(lo, hi):
+        if active[i]:
+            v = vs[i]
+            buf = v.out.buf
+            bv = views(buf)
+            bv[14][:] = np.nan
+            for a in range(4):
+                buf[BUF_TAU + a] = tau[i, a]
+            k = ks[i]
+            st = advance(k, v.span.t0 + k * v.span.control_dt, v.span, v.plant, v.la, v.sig,
+                         v.out, bv)
+            status[i] = st
+            if st == 0:
+                ks[i] = k + 1
+                observe(k + 1, v.span, v.plant, v.sig, bv)
+                _write_obs(v, bv, obs[i])
+
+
+@nb.njit(nogil=True, error_model="numpy")
+def hold_many_law(vs, lo, hi, ks, active, corr, n, obs, status, law):
+    """``n`` control periods of vehicles lo .. hi - 1 (the active ones) with each one's
+    compiled ``law`` plus the correction ``corr[i]`` (held), starting from the read-out
+    already in the vehicle's scratch, then the read-out of the next step into ``obs``:
+    observe, law, advance in closed_loop's order, so that a zero correction flies what
+    simulate flies with the law. Stops a vehicle at its last control step (n_rows)."""
+    for i in range(lo, hi):
+        if not active[i]:
+            continue
+        v = vs[i]
+        buf = v.out.buf
+        bv = views(buf)
+        bv[14][:] = np.nan
+        eta, eta_dot, nu4 = seen(bv, v.sig.noise_on)
+        tau = bv[7]
+        st = 0
+        for p in range(n):
+            k = ks[i]
+            if k >= v.span.n_rows:
+                break
+            t = v.span.t0 + k * v.span.control_dt
+            if p > 0:
+                observe(k, v.span, v.plant, v.sig, bv)
+            bad = law(t, eta, eta_dot, nu4, bv[4], bv[5], bv[6], v.plant.tau_max,
+                      v.la.params, v.la.state, tau)
+            if bad:
+                buf[BUF_LAW_CODE] = bad
+                st = ST_TIME_BACKWARDS
+                break
+            for a in range(4):
+                tau[a] += corr[i, a]
+            st = advance(k, t, v.span, v.plant, v.la, v.sig, v.out, bv)
+            if st != 0:
+                break
+            ks[i] = k + 1
+        status[i] = st
+        if st == 0:
+            observe(ks[i], v.span, v.plant, v.sig, bv)
+            _write_obs(v, bv, obs[i])
+
+
+@_jit
+def hold_many_armftc(vs, lo, hi, ks, active, corr, n, obs, status):
+    hold_many_law(vs, lo, hi, ks, active, corr, n, obs, status, K.armftc_law)
+
+
+@_jit
+def hold_many_rise(vs, lo, hi, ks, active, corr, n, obs, status):
+    hold_many_law(vs, lo, hi, ks, active, corr, n, obs, status, K.rise_law)
+
+
+#: the law-holding kernel of each built-in law (a vector environment's residual)
+LAW_HOLDERS = {K.armftc_law: hold_many_armftc, K.rise_law: hold_many_rise}
 #: the observing kernel of a built-in law a vector controller corrects (``residual``)
 LAW_OBSERVERS = {K.armftc_law: observe_many_armftc, K.rise_law: observe_many_rise}
 #: the status of a vehicle whose law said time went backwards

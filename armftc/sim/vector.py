@@ -295,6 +295,35 @@ class Lockstep:
         self._observed = True
         return self.views()
 
+    def start(self, mask=None):
+        """The read-out of the current control step of the vehicles in ``mask`` (default:
+        the active ones) into ``obs``, without a law: an episode's first observation."""
+        m = self.active if mask is None else (np.asarray(mask, dtype=np.bool_) & self.active)
+        self._each(self._ls.observe_many, self.ks, m, self.obs)
+        return self.views()
+
+    def hold(self, u, n: int = 1) -> np.ndarray:
+        """A vector environment's step, after :meth:`start` (or the previous hold): without
+        laws, one control period under the commands ``u`` (N, 4); with laws, ``n`` control
+        periods of each vehicle's law plus the correction ``u``, held; then the read-out of
+        the next step into ``obs``. Vehicles at their last control step are not stepped.
+        Returns the ``active`` flags."""
+        u = np.ascontiguousarray(u, dtype=float)
+        if u.shape != (self.n, 4):
+            raise ValueError(f"u: expected shape ({self.n}, 4), got {u.shape}")
+        if self.laws is None and n != 1:
+            raise ValueError("hold: n > 1 needs laws (without them the period is control_dt)")
+        go = self.active & (self.ks < self.n_rows)
+        self.status[:] = 0
+        if self.laws is None:
+            self._each(self._ls.hold_many, self.ks, go, u, self.obs, self.status)
+        else:
+            self._each(self._ls.LAW_HOLDERS[self._law_fn], self.ks, go, u, int(n), self.obs,
+                       self.status)
+        for i in np.flatnonzero(go & (self.status != 0)):
+            self._stop(int(i), int(self.status[i]))
+        return self.active
+
     def views(self):
         o, LS = self.obs, self._ls
         states = VectorState(o[:, LS.O_SEEN_ETA:LS.O_SEEN_ETA + 4],

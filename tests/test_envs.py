@@ -1,0 +1,130 @@
+"""The Gymnasium environments (armftc.envs): the vector environment against Gymnasium's own
+SyncVectorEnv of the single environment (two implementations of the autoreset modes, the
+seeding and the episode draws), the residual path against simulate, the checker."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+gym = pytest.importorskip("gymnasium")
+
+import armftc  # noqa: E402
+import armftc.envs  # noqa: E402,F401
+from armftc.controllers import make_controller  # noqa: E402
+from armftc.envs.helix import HelixTrackingEnv, HelixTrackingVectorEnv  # noqa: E402
+from armftc.model.environment import SensorNoise  # noqa: E402
+from gymnasium.vector import AutoresetMode, SyncVectorEnv  # noqa: E402
+
+#: short episodes (so that they truncate), a tight capsize limit (so that random actions
+#: capsize some), drawn vehicles and starts, sensor noise: every path of the episode logic
+TASK = dict(plant="mujoco", episode_s=0.6, control_dt=0.05, capsize_deg=0.3,
+            uncertainty={"mass": {"relative": 0.2}, "added_mass": {"relative": 0.2},
+                         "initial_pose": {"absolute": [0.2, 0.2, 0.1, 0.1]}},
+            sensor_noise=SensorNoise(sigma=(0.01,) * 4 + (0.005,) * 4))
+
+
+def _rollout(env, actions, seed):
+    out = [env.reset(seed=seed)]
+    for a in actions:
+        out.append(env.step(a))
+    return out
+
+
+def _same_infos(a, b):
+    assert set(a) == set(b), (sorted(a), sorted(b))
+    for k in a:
+        if isinstance(a[k], dict):
+            _same_infos(a[k], b[k])
+        elif k == "final_obs":
+            for x, y in zip(a[k], b[k]):
+                assert (x is None) == (y is None)
+                if x is not None:
+                    np.testing.assert_array_equal(x, y)
+        else:
+            np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_the_vector_env_is_gymnasiums_sync_vector_env_of_the_single_env(mode):
+    """Four envs, 30 steps of seeded random actions (episodes of 12 steps, capsizes on the
+    way): observations, rewards, terminations, truncations and infos equal those of
+    gymnasium's SyncVectorEnv over four single environments, bit for bit."""
+    n = 4
+    vec = HelixTrackingVectorEnv(n, autoreset_mode=mode, threads=2, **TASK)
+    sync = SyncVectorEnv([lambda: HelixTrackingEnv(**TASK) for _ in range(n)],
+                         autoreset_mode=mode)
+    rng = np.random.default_rng(0)
+    actions = [rng.uniform(-1, 1, (n, 4)).astype(np.float32) for _ in range(30)]
+    got, want = _rollout(vec, actions, 11), _rollout(sync, actions, 11)
+    np.testing.assert_array_equal(got[0][0], want[0][0])
+    ended = 0
+    for g, w in zip(got[1:], want[1:]):
+        for x, y in zip(g[:4], w[:4]):
+            np.testing.assert_array_equal(x, y)
+        _same_infos(g[4], w[4])
+        ended += int(g[2].sum() + g[3].sum())
+    terms = sum(int(g[2].sum()) for g in got[1:])
+    truncs = sum(int(g[3].sum()) for g in got[1:])
+    assert terms > 0 and truncs > 0, (terms, truncs)   # both ends were exercised
+    # the episodes differ: the vehicles are drawn per env and per episode
+    assert not np.array_equal(got[0][0][0], got[0][0][1])
+
+
+def test_disabled_autoreset_with_a_reset_mask():
+    n = 3
+    vec = HelixTrackingVectorEnv(n, autoreset_mode=AutoresetMode.DISABLED, **TASK)
+    sync = SyncVectorEnv([lambda: HelixTrackingEnv(**TASK) for _ in range(n)],
+                         autoreset_mode=AutoresetMode.DISABLED)
+    rng = np.random.default_rng(1)
+    for env in (vec, sync):
+        env.reset(seed=5)
+    for step in range(25):
+        a = rng.uniform(-1, 1, (n, 4)).astype(np.float32)
+        g, w = vec.step(a), sync.step(a)
+        for x, y in zip(g[:4], w[:4]):
+            np.testing.assert_array_equal(x, y)
+        ended = g[2] | g[3]
+        if ended.any():
+            og, _ = vec.reset(options={"reset_mask": ended})
+            ow, _ = sync.reset(options={"reset_mask": ended.copy()})
+            np.testing.assert_array_equal(og, ow)
+    with pytest.raises(ValueError, match="reset_mask"):
+        vec.reset(options={"reset_mask": np.zeros(n, dtype=bool)})
+
+
+def test_a_zero_correction_on_the_known_variant_flies_simulate():
+    """residual="known" with zero actions: the engine's state at every environment step
+    is simulate's row at the same time with the known variant at 1 kHz, bit for bit."""
+    env = HelixTrackingVectorEnv(1, plant="mujoco", residual="known", episode_s=0.5)
+    env.reset(seed=0)
+    want = armftc.simulate(armftc.make_plant("mujoco"), make_controller("known"),
+                           armftc.Helix(), 0.5)
+    from armftc.engine import lockstep as LS
+    for j in range(1, 10):
+        env.step(np.zeros((1, 4), dtype=np.float32))
+        np.testing.assert_array_equal(env._task.engine.obs[0, LS.O_ETA:LS.O_ETA + 4],
+                                      want.eta[50 * j])
+
+
+def test_the_single_env_passes_gymnasiums_checker_and_make():
+    from gymnasium.utils.env_checker import check_env
+    env = gym.make("armftc/HelixTracking-v0", plant="simplified", episode_s=1.0)
+    check_env(env.unwrapped, skip_render_check=True)
+    vec = gym.make_vec("armftc/HelixTracking-v0", num_envs=2,
+                       vectorization_mode="vector_entry_point", plant="simplified",
+                       episode_s=1.0)
+    obs, _ = vec.reset(seed=0)
+    assert obs.shape == (2, 20) and obs.dtype == np.float32
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(plant="boat"), "unknown plant"),
+    (dict(residual="pid"), "residual"),
+    (dict(control_dt=0.0123), "integer multiple"),
+    (dict(episode_s=-1.0), "episode_s"),
+    (dict(uncertainty={"mass": {"relative": 2.0}}), "mass"),
+])
+def test_bad_task_options_are_value_errors(kw, match):
+    with pytest.raises(ValueError, match=match):
+        HelixTrackingEnv(**kw)
