@@ -250,3 +250,37 @@ def test_a_campaign_of_a_vector_controller_gives_the_rows_of_the_compiled_one():
         ma.pop("controller"), mb.pop("controller")
         assert ma == mb and a["outcome"] == b["outcome"]
     assert len({r["metrics_json"] for r in vec}) == 4          # four different vehicles
+
+
+class _Nudge(VectorController):
+    """Corrects the known variant by a damping term on the roll and pitch it sees (the
+    kind of thing a residual policy learns), from the true attitude columns."""
+
+    name = "nudge"
+    residual = "known"
+
+    def __call__(self, t, states, references):
+        out = np.zeros((states.eta.shape[0], 4))
+        out[:, 0] = -20.0 * states.nu6[:, 4]       # surge against the pitch rate
+        out[:, 1] = 20.0 * states.nu6[:, 3]        # sway against the roll rate
+        out[:, 3] = -5.0 * states.rpy[:, 0]
+        return out
+
+
+def test_a_residual_controller_in_lockstep_and_alone_agree_and_correct_the_law():
+    """A residual vector controller on the known variant: its batch (the engine's law
+    path) equals each vehicle alone (the Python loop, the law called from Python), rows,
+    the law's telemetry and metrics; and the correction changed the flight."""
+    vehicles = _vehicles(2)
+    c = _Nudge()
+    runs = [BatchRun(c, params=p, eta0=e) for p, e in vehicles]
+    batch = simulate_batch("mujoco", runs, 0.4, threads=2)
+    assert batch.errors == [None, None]
+    for r, got in zip(runs, batch.results):
+        alone = armftc.simulate(armftc.make_plant("mujoco", r.params), _Nudge(),
+                                armftc.Helix(), 0.4, eta0=r.eta0)
+        _same(got, alone)
+        assert set(got.telemetry) == {"s", "phi_hat", "integral"}
+        plain = armftc.simulate(armftc.make_plant("mujoco", r.params),
+                                make_controller("known"), armftc.Helix(), 0.4, eta0=r.eta0)
+        assert not np.array_equal(plain.tau_cmd, got.tau_cmd)

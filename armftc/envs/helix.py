@@ -42,7 +42,7 @@ from gymnasium.vector.utils import batch_space
 
 from armftc.engine import lockstep as LS
 
-__all__ = ["HelixTrackingVectorEnv", "HelixTrackingEnv", "OBS_NAMES", "TaskOptions"]
+__all__ = ["HelixTrackingVectorEnv", "HelixTrackingEnv", "OBS_NAMES", "TaskOptions", "observation"]
 
 OBS_NAMES = ("e_x", "e_y", "e_z", "e_yaw", "u", "v", "w", "p", "q", "r", "roll", "pitch",
              "ref_vx", "ref_vy", "ref_vz", "ref_yaw_rate", "ref_ax", "ref_ay", "ref_az",
@@ -138,6 +138,38 @@ class TaskOptions:
         return int(round(self.episode_s / self.control_dt))
 
 
+def observation(states, references) -> np.ndarray:
+    """The task's observation (N, 20) float32 (``OBS_NAMES``, module docstring) of what N
+    vehicles measure (:class:`armftc.sim.vector.VectorState`) and their references: what
+    the environments give a policy, and what a policy flown as a vector controller sees."""
+    eta, nu = np.asarray(states.eta, dtype=float), np.asarray(states.nu, dtype=float)
+    nu6, rpy = np.asarray(states.nu6, dtype=float), np.asarray(states.rpy, dtype=float)
+    n = eta.shape[0]
+    out = np.empty((n, OBS_DIM), dtype=np.float64)
+    psi = eta[:, 3]
+    c, s = np.cos(psi), np.sin(psi)
+
+    def yaw_frame(v, col):
+        out[:, col] = c * v[:, 0] + s * v[:, 1]
+        out[:, col + 1] = -s * v[:, 0] + c * v[:, 1]
+        out[:, col + 2] = v[:, 2]
+
+    e = np.asarray(references.eta, dtype=float) - eta
+    yaw_frame(e, 0)
+    out[:, 3] = (e[:, 3] + math.pi) % (2 * math.pi) - math.pi
+    out[:, 4:7] = nu[:, 0:3]
+    out[:, 7:9] = nu6[:, 3:5]
+    out[:, 9] = nu[:, 3]
+    out[:, 10:12] = rpy[:, 0:2]
+    rd, rdd = np.asarray(references.eta_dot, dtype=float), \
+        np.asarray(references.eta_ddot, dtype=float)
+    yaw_frame(rd, 12)
+    out[:, 15] = rd[:, 3]
+    yaw_frame(rdd, 16)
+    out[:, 19] = rdd[:, 3]
+    return out.astype(np.float32)
+
+
 class _Task:
     """What both environments share: the vehicles' episodes on one lockstep engine."""
 
@@ -207,28 +239,7 @@ class _Task:
         return self.observation()
 
     def observation(self):
-        o = self.engine.obs
-        out = np.empty((self.n, OBS_DIM), dtype=np.float64)
-        psi = o[:, LS.O_SEEN_ETA + 3]
-        c, s = np.cos(psi), np.sin(psi)
-
-        def yaw_frame(v, col):
-            out[:, col] = c * v[:, 0] + s * v[:, 1]
-            out[:, col + 1] = -s * v[:, 0] + c * v[:, 1]
-            out[:, col + 2] = v[:, 2]
-
-        e = o[:, LS.O_REF:LS.O_REF + 4] - o[:, LS.O_SEEN_ETA:LS.O_SEEN_ETA + 4]
-        yaw_frame(e, 0)
-        out[:, 3] = (e[:, 3] + math.pi) % (2 * math.pi) - math.pi
-        out[:, 4:7] = o[:, LS.O_SEEN_NU:LS.O_SEEN_NU + 3]
-        out[:, 7:9] = o[:, LS.O_NU6 + 3:LS.O_NU6 + 5]
-        out[:, 9] = o[:, LS.O_SEEN_NU + 3]
-        out[:, 10:12] = o[:, LS.O_RPY:LS.O_RPY + 2]
-        yaw_frame(o[:, LS.O_REF_DOT:LS.O_REF_DOT + 4], 12)
-        out[:, 15] = o[:, LS.O_REF_DOT + 3]
-        yaw_frame(o[:, LS.O_REF_DDOT:LS.O_REF_DDOT + 4], 16)
-        out[:, 19] = o[:, LS.O_REF_DDOT + 3]
-        return out.astype(np.float32)
+        return observation(*self.engine.views())
 
     def step(self, actions, go):
         """One environment step of the envs in ``go``: (obs, reward, terminated, truncated,

@@ -255,10 +255,13 @@ def _lockstep_batch(plant, runs, duration, base, dt, threads, run, options):
         p.reset(eta=r.reference(0.0).eta if r.eta0 is None else r.eta0, nu=r.nu0)
         plants.append(p)
     wall0 = time.perf_counter()
+    from armftc.sim.vector import residual_laws
+    laws = residual_laws(controller, len(runs))
     engine = Lockstep(plants, [r.reference for r in runs], duration, run=run,
                       name=getattr(controller, "name", type(controller).__name__),
                       telemetry_widths=getattr(controller, "telemetry_widths", {}),
-                      sensor_noise=[r.sensor_noise for r in runs], threads=threads)
+                      laws=laws, sensor_noise=[r.sensor_noise for r in runs],
+                      threads=threads)
     try:
         results = fly(engine, controller)
     finally:

@@ -65,6 +65,12 @@ class VectorController:
     name = "vector"
     #: {name: width} of what telemetry() returns per vehicle ({}: none)
     telemetry_widths: dict = {}
+    #: None, or a built-in controller ("armftc", "known", "rise") whose command this one
+    #: corrects: each vehicle then runs that law (compiled, designed on ``params``) and
+    #: flies law + the returned correction; the results record the law's telemetry
+    residual: str | None = None
+    #: the vehicle a residual's law is designed on (None: the paper's)
+    params = None
 
     def reset(self, mask: np.ndarray) -> None:
         """Forget the state of the vehicles where ``mask`` (N,) is true."""
@@ -424,21 +430,21 @@ def fly(engine: Lockstep, controller: VectorController | None = None) -> list:
         controller.reset(np.ones(engine.n, dtype=np.bool_))
     wall0 = time.perf_counter()
     try:
+        states, refs = engine.start()
+        zero = np.zeros((engine.n, 4))
         while not engine.done:
-            states, refs = engine.observe()
             if controller is None:
-                tau = engine.tau0
+                u = zero
             else:
-                tau = np.asarray(controller(engine.t, states, refs), dtype=float)
-                if tau.shape != (engine.n, 4):
+                u = np.asarray(controller(engine.t, states, refs), dtype=float)
+                if u.shape != (engine.n, 4):
                     raise ValueError(f"controller {controller.name!r} returned shape "
-                                     f"{tau.shape}; expected ({engine.n}, 4) body-frame "
+                                     f"{u.shape}; expected ({engine.n}, 4) body-frame "
                                      "[X, Y, Z, N]")
-                if engine.laws is not None:
-                    tau = engine.tau0 + tau
-                elif engine.telemetry_layout:
+                if engine.laws is None and engine.telemetry_layout:
                     engine.set_telemetry(controller.telemetry())
-            engine.advance(tau)
+            engine.hold(u)
+            engine.k += 1
     finally:
         wall = time.perf_counter() - wall0
     return engine.results(wall)
@@ -453,10 +459,14 @@ class SingleVehicle:
         self.vector, self.plant = controller, plant
         self._called = False
         self.name = getattr(controller, "name", type(controller).__name__)
+        self.law = residual_laws(controller, 1)
+        self.law = None if self.law is None else self.law[0]
 
     def reset(self) -> None:
         self._called = False
         self.vector.reset(np.ones(1, dtype=np.bool_))
+        if self.law is not None:
+            self.law.reset()
 
     def __call__(self, t, state, reference):
         p = self.plant
@@ -472,10 +482,29 @@ class SingleVehicle:
         if tau.shape != (1, 4):
             raise ValueError(f"controller {self.name!r} returned shape {tau.shape}; expected "
                              "(1, 4) body-frame [X, Y, Z, N] for one vehicle")
+        if self.law is not None:
+            return self.law(t, state, reference) + tau[0]
         return tau[0]
 
     def telemetry(self) -> dict:
+        if self.law is not None:
+            return self.law.telemetry()
         if not self._called:         # the shapes, asked for before the first call
             return {k: np.zeros(int(w)) for k, w in
                     getattr(self.vector, "telemetry_widths", {}).items()}
         return {k: np.asarray(v, dtype=float)[0] for k, v in self.vector.telemetry().items()}
+
+
+def residual_laws(controller, n: int) -> list | None:
+    """The n compiled laws a residual vector controller corrects (``controller.residual``),
+    designed on its ``params`` (None: the paper's vehicle), as a batch and a run alone
+    both build them; None for a controller that is not residual."""
+    name = getattr(controller, "residual", None)
+    if name is None:
+        return None
+    from armftc.controllers import CONTROLLERS, make_controller
+    if name not in CONTROLLERS:
+        raise ValueError(f"{type(controller).__name__}.residual: expected None or one of "
+                         f"{', '.join(CONTROLLERS)}, got {name!r}")
+    params = getattr(controller, "params", None)
+    return [make_controller(name, params) for _ in range(n)]
