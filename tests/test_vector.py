@@ -284,3 +284,25 @@ def test_a_residual_controller_in_lockstep_and_alone_agree_and_correct_the_law()
         plain = armftc.simulate(armftc.make_plant("mujoco", r.params),
                                 make_controller("known"), armftc.Helix(), 0.4, eta0=r.eta0)
         assert not np.array_equal(plain.tau_cmd, got.tau_cmd)
+
+
+def test_a_torch_policy_with_a_zero_last_layer_flies_the_known_variant():
+    """examples/torch_policy.py: the MLP's zero last layer gives a zero correction, so a
+    batch of it flies the known variant exactly; with weights it does not."""
+    torch = pytest.importorskip("torch")
+    from examples.torch_policy import TorchPolicy, mlp
+    vehicles = _vehicles(2)
+    pol = TorchPolicy()
+    batch = simulate_batch("mujoco", [BatchRun(pol, params=p, eta0=e) for p, e in vehicles],
+                           0.3)
+    for (p, e), got in zip(vehicles, batch.results):
+        want = armftc.simulate(armftc.make_plant("mujoco", p), make_controller("known"),
+                               armftc.Helix(), 0.3, eta0=e)
+        for f in FIELDS:
+            np.testing.assert_array_equal(getattr(got, f), getattr(want, f), err_msg=f)
+    torch.manual_seed(0)
+    net = mlp()
+    torch.nn.init.normal_(net[-1].weight, std=0.5)
+    moved = simulate_batch("mujoco", [BatchRun(TorchPolicy(net), params=vehicles[0][0],
+                                               eta0=vehicles[0][1])], 0.3)
+    assert not np.array_equal(moved.results[0].tau_cmd, batch.results[0].tau_cmd)
