@@ -13,6 +13,12 @@
   <option timestep="0.001" integrator="Euler" gravity="0 0 -9.81" density="0" viscosity="0">
     <flag contact="disable"/>
   </option>
+  <!-- Each MjData's arena (stack and constraints) is 64 KB instead of MuJoCo's default of
+       about 13 MB: with contacts off a step uses at most 0.5 KB of it, and the default's
+       page-aligned allocations made many vehicles stepped in turn (the lockstep engine)
+       evict each other from the caches (10.5 against 6.3 us a step for 256 vehicles). The
+       arena's size changes no number a step computes. -->
+  <size memory="64K"/>
 
   <default>
     <default class="auv">
