@@ -290,6 +290,7 @@ def test_a_torch_policy_with_a_zero_last_layer_flies_the_known_variant():
     """examples/torch_policy.py: the MLP's zero last layer gives a zero correction, so a
     batch of it flies the known variant exactly; with weights it does not."""
     torch = pytest.importorskip("torch")
+    pytest.importorskip("gymnasium")
     from examples.torch_policy import TorchPolicy, mlp
     vehicles = _vehicles(2)
     pol = TorchPolicy()
