@@ -40,7 +40,7 @@ class ScalarPD(armftc.Controller):
         self.v = VectorPD()
 
     def __call__(self, t, state, reference):
-        from armftc.sim.vector import VectorState
+        from armftc.controllers.vector import VectorState
         st = VectorState(state.eta[None], state.eta_dot[None], state.nu[None],
                          np.zeros((1, 3)), np.zeros((1, 6)))
         from armftc.model.references import ReferenceSample

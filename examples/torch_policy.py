@@ -23,7 +23,7 @@ import torch
 
 from armftc.envs.helix import OBS_DIM, observation
 from armftc.model.params import AUVParams
-from armftc.sim.vector import VectorController
+from armftc.controllers.vector import VectorController
 
 
 def mlp(hidden: int = 64) -> torch.nn.Module:

@@ -3,7 +3,7 @@ feedforward of ``examples/pd_controller.py``, over arrays of shape (N, 4).
 
     tau* = M* eta_ddot_d + Kp e + Kd e_dot,   tau = J(psi)^-1 tau*
 
-A :class:`armftc.sim.vector.VectorController` is called once per control period for every
+A :class:`armftc.controllers.vector.VectorController` is called once per control period for every
 vehicle of a batch, so the Python call is paid once for N vehicles: ``simulate_batch`` runs
 it in the lockstep engine at nearly the compiled laws' speed (docs/engine.md). It runs alone
 too (``armftc.simulate``, ``helix.py --controller examples/vector_pd.py:VectorPD``), through
@@ -23,7 +23,7 @@ import math
 import numpy as np
 
 from armftc.model.params import AUVParams
-from armftc.sim.vector import VectorController
+from armftc.controllers.vector import VectorController
 
 
 class VectorPD(VectorController):

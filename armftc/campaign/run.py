@@ -203,7 +203,7 @@ def _shared_vector_controllers(items) -> list:
     gains made one object, so that the lockstep engine flies their runs together
     (armftc.sim.vector); every other controller as it is."""
     from armftc.controllers import gains_dict
-    from armftc.sim.vector import is_vector_controller
+    from armftc.controllers.vector import is_vector_controller
 
     shared: dict = {}
     out = []

@@ -33,8 +33,6 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from typing import Sequence
 
-import numpy as np
-
 from armftc.model.params import AUVParams
 from armftc.model.references import Helix
 from armftc.sim.runner import KeepResult
@@ -90,17 +88,6 @@ class BatchResult:
         return [i for i, e in enumerate(self.errors) if e is not None]
 
 
-def _check_threads(threads) -> int:
-    import os
-    if threads is None:
-        return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
-                   else (os.cpu_count() or 1))
-    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
-        raise ValueError(f"threads: expected an integer >= 1 (or None: all cores), got "
-                         f"{threads!r}")
-    return int(threads)
-
-
 def _plant_factory(plant: str, params: AUVParams, dt: float, options=None):
     """A function of (vehicle params) -> plant ready for that vehicle, one per thread
     (:func:`armftc.sim.factory.plant_builder`)."""
@@ -138,7 +125,7 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
     Raises ValueError for bad arguments (before anything runs); a vehicle's own failure
     is reported in ``errors`` instead.
     """
-    from armftc.sim.runner import control_steps, run_options, simulate
+    from armftc.sim.runner import check_threads, control_steps, run_options, simulate
 
     if plant not in PLANTS:
         raise ValueError(f"unknown plant {plant!r}; expected one of {', '.join(PLANTS)}")
@@ -148,7 +135,7 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
     for i, r in enumerate(runs):
         if not isinstance(r, BatchRun):
             raise ValueError(f"runs[{i}]: expected a BatchRun, got {type(r).__name__}")
-    threads = min(_check_threads(threads), len(runs))
+    threads = min(check_threads(threads), len(runs))
     run = run_options(run)
     if params is None:
         from armftc.vehicles.presets import preset
@@ -170,30 +157,11 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
 
     results: list = [None] * len(runs)
     errors: list = [None] * len(runs)
-    from armftc.sim.vector import is_vector_controller
-    vector: dict = {}                 # the runs of each vector controller: one lockstep each
-    for i, r in enumerate(runs):
-        if is_vector_controller(r.controller):
-            vector.setdefault(id(r.controller), []).append(i)
     wall0 = time.perf_counter()
-    vsteps = 0
-    for idx in vector.values():
-        got = _lockstep_batch(plant, [runs[i] for i in idx], duration, base, dt, threads, run,
-                              options)
-        for i, res, err in zip(idx, got.results, got.errors):
-            results[i], errors[i] = res, err
-        vsteps += got.control_steps
-        if progress is not None:
-            progress(sum(r is not None for r in results), len(runs))
-    if vector:
-        done_v = {i for idx in vector.values() for i in idx}
-        rest = [i for i in range(len(runs)) if i not in done_v]
-        if not rest:
-            return BatchResult(results, errors, time.perf_counter() - wall0,
-                               min(threads, max(len(v) for v in vector.values())), vsteps)
-        order = iter(rest)
-    else:
-        order = iter(range(len(runs)))
+    order, vsteps, vthreads = _vector_groups(plant, runs, duration, base, dt, threads, run,
+                                             options, progress, results, errors)
+    if order is None:             # every run had a vector controller
+        return BatchResult(results, errors, time.perf_counter() - wall0, vthreads, vsteps)
     steps = [0] * len(runs)
     done = [sum(r is not None for r in results)]
     lock = threading.Lock()
@@ -238,6 +206,33 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
     return BatchResult(results, errors, wall, threads, int(sum(steps)) + vsteps)
 
 
+def _vector_groups(plant, runs, duration, base, dt, threads, run, options, progress, results,
+                   errors):
+    """Fly the runs of each vector controller (one object, several runs) in the lockstep
+    engine, their results and errors written in place; returns (the iterator of the other
+    runs' indices, or None when there are none; their control steps; threads used)."""
+    from armftc.controllers.vector import is_vector_controller
+    groups: dict = {}
+    for i, r in enumerate(runs):
+        if is_vector_controller(r.controller):
+            groups.setdefault(id(r.controller), []).append(i)
+    if not groups:
+        return iter(range(len(runs))), 0, threads
+    steps = 0
+    for idx in groups.values():
+        got = _lockstep_batch(plant, [runs[i] for i in idx], duration, base, dt, threads, run,
+                              options)
+        for i, res, err in zip(idx, got.results, got.errors):
+            results[i], errors[i] = res, err
+        steps += got.control_steps
+        if progress is not None:
+            progress(sum(r is not None for r in results), len(runs))
+    done = {i for idx in groups.values() for i in idx}
+    rest = [i for i in range(len(runs)) if i not in done]
+    used = min(threads, max(len(v) for v in groups.values()))
+    return (iter(rest) if rest else None), steps, used
+
+
 def _lockstep_batch(plant, runs, duration, base, dt, threads, run, options):
     """simulate_batch with one vector controller for all runs: the lockstep engine
     (:mod:`armftc.sim.vector`), every vehicle its own plant."""
@@ -255,7 +250,7 @@ def _lockstep_batch(plant, runs, duration, base, dt, threads, run, options):
         p.reset(eta=r.reference(0.0).eta if r.eta0 is None else r.eta0, nu=r.nu0)
         plants.append(p)
     wall0 = time.perf_counter()
-    from armftc.sim.vector import residual_laws
+    from armftc.controllers.vector import residual_laws
     laws = residual_laws(controller, len(runs))
     engine = Lockstep(plants, [r.reference for r in runs], duration, run=run,
                       name=getattr(controller, "name", type(controller).__name__),

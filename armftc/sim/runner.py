@@ -196,6 +196,18 @@ def controller_telemetry(controller) -> dict[str, np.ndarray]:
     return out
 
 
+def check_threads(threads) -> int:
+    """Worker threads: an integer >= 1, or None for every core this process may use."""
+    import os
+    if threads is None:
+        return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
+                   else (os.cpu_count() or 1))
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
+        raise ValueError(f"threads: expected an integer >= 1 (or None: all cores), got "
+                         f"{threads!r}")
+    return int(threads)
+
+
 def control_steps(control_dt: float, dt: float) -> int:
     """Plant steps per control period; ValueError unless control_dt is a multiple of dt."""
     if not isinstance(control_dt, (int, float)) or not math.isfinite(control_dt) or control_dt <= 0:
@@ -379,7 +391,7 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
       ValueError: bad arguments.
       SimulationDivergedError: non-finite state or command (after observers were closed).
     """
-    from armftc.sim.vector import SingleVehicle, is_vector_controller
+    from armftc.controllers.vector import SingleVehicle, is_vector_controller
     if is_vector_controller(controller):
         controller = SingleVehicle(controller, plant)
     run = _check_arguments(duration, controller, recording, run, sensor_noise)
