@@ -128,3 +128,33 @@ def test_the_single_env_passes_gymnasiums_checker_and_make():
 def test_bad_task_options_are_value_errors(kw, match):
     with pytest.raises(ValueError, match=match):
         HelixTrackingEnv(**kw)
+
+
+def test_the_sb3_adapter_is_sb3s_dummy_vec_env_of_the_single_env():
+    """SB3VecEnv against SB3's DummyVecEnv over single environments, the same seeds and
+    actions: observations, rewards, dones, truncation flags and terminal observations."""
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from armftc.envs.sb3 import SB3VecEnv
+    n = 3
+    a = SB3VecEnv(n, **TASK)
+    b = DummyVecEnv([lambda: HelixTrackingEnv(**TASK) for _ in range(n)])
+    a.seed(21)
+    b.seed(21)
+    np.testing.assert_array_equal(a.reset(), b.reset())
+    rng = np.random.default_rng(2)
+    dones = 0
+    for _ in range(30):
+        act = rng.uniform(-1, 1, (n, 4)).astype(np.float32)
+        ga, gb = a.step(act), b.step(act)
+        for x, y in zip(ga[:3], gb[:3]):
+            np.testing.assert_array_equal(x, y)
+        for ia, ib in zip(ga[3], gb[3]):
+            assert ia["TimeLimit.truncated"] == ib["TimeLimit.truncated"]
+            assert ("terminal_observation" in ia) == ("terminal_observation" in ib)
+            if "terminal_observation" in ia:
+                np.testing.assert_array_equal(ia["terminal_observation"],
+                                              ib["terminal_observation"])
+        dones += int(ga[2].sum())
+    assert dones > 0
