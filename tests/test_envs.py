@@ -158,3 +158,55 @@ def test_the_sb3_adapter_is_sb3s_dummy_vec_env_of_the_single_env():
                                               ib["terminal_observation"])
         dones += int(ga[2].sum())
     assert dones > 0
+
+
+def test_a_saved_policy_flies_as_a_controller_what_it_flew_in_the_environment(tmp_path):
+    """A PPO model (untrained, random weights: what matters is the plumbing) saved with its
+    task: loaded by make_controller("policy.zip") and flown by simulate_batch at the plant's
+    1 ms control step with its 20 Hz hold, the vehicle passes through the same states, bit
+    for bit, as in the environment under the same deterministic actions; the residual law
+    runs under it in both."""
+    pytest.importorskip("stable_baselines3")
+    import dataclasses
+    import json
+
+    import torch
+    from stable_baselines3 import PPO
+
+    from armftc.engine import lockstep as LS
+    from armftc.envs.helix import TaskOptions
+    from armftc.envs.sb3 import SB3VecEnv
+    from armftc.sim.batch import BatchRun, simulate_batch
+
+    task = TaskOptions(plant="mujoco", residual="known", episode_s=1.0)
+    fields = {f.name: getattr(task, f.name) for f in dataclasses.fields(task)
+              if f.name != "sensor_noise"}
+    torch.manual_seed(3)
+    env = SB3VecEnv(1, **fields)
+    model = PPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=3, device="cpu",
+                policy_kwargs={"net_arch": [16]})
+    torch.nn.init.normal_(model.policy.action_net.weight, std=1.0)   # a visible correction
+    model.save(str(tmp_path / "pi.zip"))
+    (tmp_path / "pi.json").write_text(json.dumps(fields, default=list))
+
+    venv = env.venv
+    obs, _ = venv.reset(seed=0)
+    states = []
+    for _ in range(20):
+        a, _ = model.predict(obs, deterministic=True)
+        obs, *_ = venv.step(a)
+        states.append(venv._task.engine.obs[0, LS.O_ETA:LS.O_ETA + 4].copy())
+
+    policy = make_controller(str(tmp_path / "pi.zip"))
+    assert policy.residual == "known" and policy.period == 0.05
+    got = simulate_batch("mujoco", [BatchRun(policy)], 1.0).results[0]
+    for j, eta in enumerate(states[:-1], start=1):     # the last one is past the rows
+        np.testing.assert_array_equal(got.eta[50 * j], eta, err_msg=f"env step {j}")
+    plain = armftc.simulate(armftc.make_plant("mujoco"), make_controller("known"),
+                            armftc.Helix(), 1.0)
+    assert not np.array_equal(plain.eta, got.eta)
+    with pytest.raises(ValueError, match="no such file"):
+        make_controller(str(tmp_path / "missing.zip"))
+    (tmp_path / "alone.zip").write_bytes((tmp_path / "pi.zip").read_bytes())
+    with pytest.raises(ValueError, match="alone.json' is missing"):
+        make_controller(str(tmp_path / "alone.zip"))

@@ -211,7 +211,7 @@ def _shared_vector_controllers(items) -> list:
         c = setup.controller
         if is_vector_controller(c):
             key = (type(c), json.dumps(gains_dict(c), sort_keys=True),
-                   repr(getattr(c, "params", None)))
+                   repr(getattr(c, "params", None)), getattr(c, "share_key", None))
             c = shared.setdefault(key, c)
         out.append(c)
     return out

@@ -177,9 +177,12 @@ def make_controller(name: str, params=None, *, gains: dict | None = None, **kwar
                                  f"expected one of {', '.join(known)}")
             kwargs["gains"] = gains_cls(**gains)
         return cls(params, **kwargs)
+    if name.endswith(".zip"):           # a trained policy (examples/train_ppo.py)
+        from armftc.controllers.policy import PolicyController
+        return PolicyController(name, params)
     if ":" not in name:
         raise ValueError(f"unknown controller {name!r}; expected one of "
-                         f"{', '.join(CONTROLLERS)} or 'module:Class'")
+                         f"{', '.join(CONTROLLERS)}, 'module:Class' or a policy .zip")
     factory = load_object(name)
     if not callable(factory):
         raise ValueError(f"{name!r} is not callable")

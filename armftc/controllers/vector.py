@@ -13,12 +13,20 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+import math
+
 import numpy as np
 
 from armftc.model.references import ReferenceSample
 
 __all__ = ["VectorController", "VectorState", "SingleVehicle", "is_vector_controller",
-           "residual_laws"]
+           "residual_laws", "observation", "OBS_NAMES"]
+
+#: the helix task's observation of one vehicle (armftc.envs, docs/rl.md), in order
+OBS_NAMES = ("e_x", "e_y", "e_z", "e_yaw", "u", "v", "w", "p", "q", "r", "roll", "pitch",
+             "ref_vx", "ref_vy", "ref_vz", "ref_yaw_rate", "ref_ax", "ref_ay", "ref_az",
+             "ref_yaw_acc")
+OBS_DIM = len(OBS_NAMES)
 
 
 class VectorState(NamedTuple):
@@ -52,6 +60,9 @@ class VectorController:
     residual: str | None = None
     #: the vehicle a residual's law is designed on (None: the paper's)
     params = None
+    #: what else tells two of these apart (a policy's file): a campaign flies the runs of
+    #: controllers of one class, gains, params and share_key as one batch of one object
+    share_key = None
 
     def reset(self, mask: np.ndarray) -> None:
         """Forget the state of the vehicles where ``mask`` (N,) is true."""
@@ -126,3 +137,35 @@ def residual_laws(controller, n: int) -> list | None:
                          f"{', '.join(CONTROLLERS)}, got {name!r}")
     params = getattr(controller, "params", None)
     return [make_controller(name, params) for _ in range(n)]
+
+
+def observation(states, references) -> np.ndarray:
+    """The task's observation (N, 20) float32 (``OBS_NAMES``, module docstring) of what N
+    vehicles measure (:class:`armftc.sim.vector.VectorState`) and their references: what
+    the environments give a policy, and what a policy flown as a vector controller sees."""
+    eta, nu = np.asarray(states.eta, dtype=float), np.asarray(states.nu, dtype=float)
+    nu6, rpy = np.asarray(states.nu6, dtype=float), np.asarray(states.rpy, dtype=float)
+    n = eta.shape[0]
+    out = np.empty((n, OBS_DIM), dtype=np.float64)
+    psi = eta[:, 3]
+    c, s = np.cos(psi), np.sin(psi)
+
+    def yaw_frame(v, col):
+        out[:, col] = c * v[:, 0] + s * v[:, 1]
+        out[:, col + 1] = -s * v[:, 0] + c * v[:, 1]
+        out[:, col + 2] = v[:, 2]
+
+    e = np.asarray(references.eta, dtype=float) - eta
+    yaw_frame(e, 0)
+    out[:, 3] = (e[:, 3] + math.pi) % (2 * math.pi) - math.pi
+    out[:, 4:7] = nu[:, 0:3]
+    out[:, 7:9] = nu6[:, 3:5]
+    out[:, 9] = nu[:, 3]
+    out[:, 10:12] = rpy[:, 0:2]
+    rd, rdd = np.asarray(references.eta_dot, dtype=float), \
+        np.asarray(references.eta_ddot, dtype=float)
+    yaw_frame(rd, 12)
+    out[:, 15] = rd[:, 3]
+    yaw_frame(rdd, 16)
+    out[:, 19] = rdd[:, 3]
+    return out.astype(np.float32)

@@ -40,14 +40,11 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from armftc.controllers.vector import OBS_DIM, OBS_NAMES, observation
 from armftc.engine import lockstep as LS
 
-__all__ = ["HelixTrackingVectorEnv", "HelixTrackingEnv", "OBS_NAMES", "TaskOptions", "observation"]
-
-OBS_NAMES = ("e_x", "e_y", "e_z", "e_yaw", "u", "v", "w", "p", "q", "r", "roll", "pitch",
-             "ref_vx", "ref_vy", "ref_vz", "ref_yaw_rate", "ref_ax", "ref_ay", "ref_az",
-             "ref_yaw_acc")
-OBS_DIM = len(OBS_NAMES)
+__all__ = ["HelixTrackingVectorEnv", "HelixTrackingEnv", "OBS_NAMES", "TaskOptions",
+           "observation"]
 RESIDUALS = ("armftc", "known", "rise")
 PLANTS = ("simplified", "mujoco-4dof", "mujoco")
 
@@ -136,38 +133,6 @@ class TaskOptions:
     def steps(self) -> int:
         """Environment steps per episode."""
         return int(round(self.episode_s / self.control_dt))
-
-
-def observation(states, references) -> np.ndarray:
-    """The task's observation (N, 20) float32 (``OBS_NAMES``, module docstring) of what N
-    vehicles measure (:class:`armftc.sim.vector.VectorState`) and their references: what
-    the environments give a policy, and what a policy flown as a vector controller sees."""
-    eta, nu = np.asarray(states.eta, dtype=float), np.asarray(states.nu, dtype=float)
-    nu6, rpy = np.asarray(states.nu6, dtype=float), np.asarray(states.rpy, dtype=float)
-    n = eta.shape[0]
-    out = np.empty((n, OBS_DIM), dtype=np.float64)
-    psi = eta[:, 3]
-    c, s = np.cos(psi), np.sin(psi)
-
-    def yaw_frame(v, col):
-        out[:, col] = c * v[:, 0] + s * v[:, 1]
-        out[:, col + 1] = -s * v[:, 0] + c * v[:, 1]
-        out[:, col + 2] = v[:, 2]
-
-    e = np.asarray(references.eta, dtype=float) - eta
-    yaw_frame(e, 0)
-    out[:, 3] = (e[:, 3] + math.pi) % (2 * math.pi) - math.pi
-    out[:, 4:7] = nu[:, 0:3]
-    out[:, 7:9] = nu6[:, 3:5]
-    out[:, 9] = nu[:, 3]
-    out[:, 10:12] = rpy[:, 0:2]
-    rd, rdd = np.asarray(references.eta_dot, dtype=float), \
-        np.asarray(references.eta_ddot, dtype=float)
-    yaw_frame(rd, 12)
-    out[:, 15] = rd[:, 3]
-    yaw_frame(rdd, 16)
-    out[:, 19] = rdd[:, 3]
-    return out.astype(np.float32)
 
 
 class _Task:
@@ -293,6 +258,7 @@ class HelixTrackingVectorEnv(VectorEnv):
                 or num_envs < 1:
             raise ValueError(f"num_envs: expected an integer >= 1, got {num_envs!r}")
         self.num_envs = int(num_envs)
+        self.render_mode = None
         self.autoreset_mode = AutoresetMode(autoreset_mode)
         self.metadata = dict(self.metadata, autoreset_mode=self.autoreset_mode)
         self.options = TaskOptions(**task)
@@ -381,6 +347,7 @@ class HelixTrackingEnv(gym.Env):
 
     def __init__(self, threads: int | None = 1, **task):
         self.options = TaskOptions(**task)
+        self.render_mode = None
         self._task = _Task(1, self.options, threads)
         self.observation_space, self.action_space = _spaces()
         self._ended = True
