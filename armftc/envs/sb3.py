@@ -60,7 +60,9 @@ class SB3VecEnv(VecEnv):
         self.venv.close()
 
     def get_attr(self, attr_name, indices=None):
-        value = getattr(self.venv.options, attr_name)
+        """A task option (``TaskOptions``) or an attribute of the vector env, per env."""
+        src = self.venv.options if hasattr(self.venv.options, attr_name) else self.venv
+        value = getattr(src, attr_name)
         return [value for _ in self._get_indices(indices)]
 
     def set_attr(self, attr_name, value, indices=None) -> None:
