@@ -213,6 +213,9 @@ def _main(argv: list[str] | None) -> int:
     plant, vehicle = make_vehicle_plant(args.plant, params, dt=args.dt, options=options)
     controller = make_controller(args.controller, params,
                                  gains=_gains(args.controller, args.gains, args.gain))
+    from armftc.controllers.vector import SingleVehicle, is_vector_controller
+    if is_vector_controller(controller):      # one vehicle: (1, ...) arrays, Python loop
+        controller = SingleVehicle(controller, plant)
     reference = vp.helix
     disturbance = armftc.make_disturbance(args.disturbance)
     eta0 = np.array([0.0, 1.0, 0.0, 0.0])  # the paper's initial pose

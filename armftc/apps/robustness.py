@@ -16,6 +16,7 @@ campaign that was interrupted: finished runs are kept and skipped.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import textwrap
@@ -251,6 +252,10 @@ def _replay(argv) -> int:
     error = None
     # the recording goes to a temporary file, renamed over --save when the run has ended (a
     # run that fails is a result too); Ctrl-C or a crash leaves an existing file as it was
+    from armftc.controllers.vector import SingleVehicle, is_vector_controller
+    if is_vector_controller(setup.controller):    # one vehicle: (1, ...) arrays
+        setup = dataclasses.replace(setup, controller=SingleVehicle(setup.controller,
+                                                                     setup.plant))
     with replacing(save) as tmp:
         setup.controller.reset()    # its telemetry exists once it is reset
         rec = open_recording(tmp, blueprint=make_blueprint(
