@@ -66,6 +66,19 @@ def fallback(n, duration, threads):
     return b.control_steps / b.wall_s
 
 
+def _time_physics(engine) -> list:
+    """Wrap the engine's kernel calls with a clock: [seconds inside the compiled physics]."""
+    physics = [0.0]
+    orig = engine._each
+
+    def timed(fn, *a):
+        c = time.perf_counter()
+        orig(fn, *a)
+        physics[0] += time.perf_counter() - c
+    engine._each = timed
+    return physics
+
+
 def vector_env(n, steps, threads):
     from armftc.envs.helix import HelixTrackingVectorEnv
     env = HelixTrackingVectorEnv(n, plant="mujoco", control_dt=0.05, episode_s=1e4,
@@ -74,15 +87,7 @@ def vector_env(n, steps, threads):
     rng = np.random.default_rng(0)
     acts = [rng.uniform(-1, 1, (n, 4)).astype(np.float32) for _ in range(steps)]
     env.step(acts[0])
-    eng = env._task.engine
-    physics = [0.0]
-    orig = eng._each
-
-    def timed(fn, *a):
-        c = time.perf_counter()
-        orig(fn, *a)
-        physics[0] += time.perf_counter() - c
-    eng._each = timed
+    physics = _time_physics(env._task.engine)
     t0 = time.perf_counter()
     for a in acts:
         env.step(a)
@@ -95,15 +100,7 @@ def single_env(steps):
     env = HelixTrackingEnv(plant="mujoco", control_dt=0.05, episode_s=1e4)
     env.reset(seed=0)
     env.step(np.zeros(4))
-    eng = env._task.engine
-    physics = [0.0]
-    orig = eng._each
-
-    def timed(fn, *a):
-        c = time.perf_counter()
-        orig(fn, *a)
-        physics[0] += time.perf_counter() - c
-    eng._each = timed
+    physics = _time_physics(env._task.engine)
     t0 = time.perf_counter()
     for _ in range(steps):
         env.step(np.zeros(4))
