@@ -210,3 +210,26 @@ def test_a_saved_policy_flies_as_a_controller_what_it_flew_in_the_environment(tm
     (tmp_path / "alone.zip").write_bytes((tmp_path / "pi.zip").read_bytes())
     with pytest.raises(ValueError, match="alone.json' is missing"):
         make_controller(str(tmp_path / "alone.zip"))
+
+
+def test_the_same_seed_gives_the_same_episodes_and_another_seed_others():
+    def roll(seed):
+        env = HelixTrackingVectorEnv(2, **TASK)
+        out = [env.reset(seed=seed)[0]]
+        for _ in range(15):               # past one episode's end: the redraw is seeded too
+            out.append(env.step(np.full((2, 4), 0.5, dtype=np.float32))[0])
+        return np.array(out)
+    a, b, c = roll(4), roll(4), roll(5)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
+
+
+def test_a_wrong_action_shape_is_a_value_error():
+    env = HelixTrackingVectorEnv(2, plant="simplified", episode_s=1.0)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"actions: expected shape \(2, 4\)"):
+        env.step(np.zeros((2, 3)))
+    one = HelixTrackingEnv(plant="simplified", episode_s=1.0)
+    one.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action: expected shape \(4,\)"):
+        one.step(np.zeros(3))

@@ -307,3 +307,9 @@ def test_a_torch_policy_with_a_zero_last_layer_flies_the_known_variant():
     moved = simulate_batch("mujoco", [BatchRun(TorchPolicy(net), params=vehicles[0][0],
                                                eta0=vehicles[0][1])], 0.3)
     assert not np.array_equal(moved.results[0].tau_cmd, batch.results[0].tau_cmd)
+
+
+def test_the_residual_laws_are_the_built_in_controllers():
+    from armftc.controllers import CONTROLLERS
+    from armftc.controllers.vector import RESIDUAL_LAWS
+    assert RESIDUAL_LAWS == CONTROLLERS

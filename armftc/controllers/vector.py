@@ -17,7 +17,12 @@ import math
 
 import numpy as np
 
+from armftc.controllers.armftc import ARMFTC, KnownParameterFTC
+from armftc.controllers.rise import RISE
 from armftc.model.references import ReferenceSample
+
+#: the built-in laws a residual controller can correct (armftc.controllers.CONTROLLERS)
+RESIDUAL_LAWS = {"armftc": ARMFTC, "known": KnownParameterFTC, "rise": RISE}
 
 __all__ = ["VectorController", "VectorState", "SingleVehicle", "is_vector_controller",
            "residual_laws", "observation", "OBS_NAMES"]
@@ -131,12 +136,11 @@ def residual_laws(controller, n: int) -> list | None:
     name = getattr(controller, "residual", None)
     if name is None:
         return None
-    from armftc.controllers import CONTROLLERS, make_controller
-    if name not in CONTROLLERS:
+    if name not in RESIDUAL_LAWS:
         raise ValueError(f"{type(controller).__name__}.residual: expected None or one of "
-                         f"{', '.join(CONTROLLERS)}, got {name!r}")
+                         f"{', '.join(RESIDUAL_LAWS)}, got {name!r}")
     params = getattr(controller, "params", None)
-    return [make_controller(name, params) for _ in range(n)]
+    return [RESIDUAL_LAWS[name](params) for _ in range(n)]
 
 
 def observation(states, references) -> np.ndarray:

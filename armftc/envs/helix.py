@@ -363,7 +363,11 @@ class HelixTrackingEnv(gym.Env):
     def step(self, action):
         if self._ended:
             raise ValueError("step: the episode ended; call reset() first")
-        a = np.asarray(action, dtype=np.float64).reshape(1, 4)
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (4,):
+            raise ValueError(f"action: expected shape (4,) [X, Y, Z, N] in [-1, 1], got "
+                             f"{a.shape}")
+        a = a.reshape(1, 4)
         obs, r, term, trunc, errors = self._task.step(a, np.ones(1, dtype=np.bool_))
         self._ended = bool(term[0] or trunc[0])
         info = {} if errors[0] is None else {"error": errors[0]}
