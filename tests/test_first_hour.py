@@ -483,7 +483,10 @@ def test_the_declared_ranges_are_the_checked_ones():
     skipped = set()
     for test in (ROOT / "tests").glob("test_*.py"):
         skipped |= set(re.findall(r'importorskip\("([\w.]+)"', test.read_text()))
-    missing = {m.split(".")[0] for m in skipped} - extras - set(deps)
+    def norm(name):            # a module's name against a distribution's (PEP 503)
+        return re.sub(r"[-_.]+", "-", name).lower()
+    missing = {norm(m.split(".")[0]) for m in skipped} - {norm(e) for e in extras} \
+        - {norm(d) for d in deps}
     assert not missing, f"tests skip without {missing}, which no extra installs"
 
 
