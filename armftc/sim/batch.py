@@ -33,8 +33,6 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from typing import Sequence
 
-import numpy as np
-
 from armftc.model.params import AUVParams
 from armftc.model.references import Helix
 from armftc.sim.runner import KeepResult
@@ -90,17 +88,6 @@ class BatchResult:
         return [i for i, e in enumerate(self.errors) if e is not None]
 
 
-def _check_threads(threads) -> int:
-    import os
-    if threads is None:
-        return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
-                   else (os.cpu_count() or 1))
-    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
-        raise ValueError(f"threads: expected an integer >= 1 (or None: all cores), got "
-                         f"{threads!r}")
-    return int(threads)
-
-
 def _plant_factory(plant: str, params: AUVParams, dt: float, options=None):
     """A function of (vehicle params) -> plant ready for that vehicle, one per thread
     (:func:`armftc.sim.factory.plant_builder`)."""
@@ -138,7 +125,7 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
     Raises ValueError for bad arguments (before anything runs); a vehicle's own failure
     is reported in ``errors`` instead.
     """
-    from armftc.sim.runner import control_steps, run_options, simulate
+    from armftc.sim.runner import check_threads, control_steps, run_options, simulate
 
     if plant not in PLANTS:
         raise ValueError(f"unknown plant {plant!r}; expected one of {', '.join(PLANTS)}")
@@ -148,7 +135,7 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
     for i, r in enumerate(runs):
         if not isinstance(r, BatchRun):
             raise ValueError(f"runs[{i}]: expected a BatchRun, got {type(r).__name__}")
-    threads = min(_check_threads(threads), len(runs))
+    threads = min(check_threads(threads), len(runs))
     run = run_options(run)
     if params is None:
         from armftc.vehicles.presets import preset
@@ -170,10 +157,15 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
 
     results: list = [None] * len(runs)
     errors: list = [None] * len(runs)
+    wall0 = time.perf_counter()
+    order, vsteps, vthreads = _vector_groups(plant, runs, duration, base, dt, threads, run,
+                                             options, progress, results, errors)
+    if order is None:             # every run had a vector controller
+        return BatchResult(results, errors, time.perf_counter() - wall0, vthreads, vsteps)
     steps = [0] * len(runs)
-    done = [0]
+    done = [sum(r is not None for r in results)]
     lock = threading.Lock()
-    queue = iter(range(len(runs)))
+    queue = order
     stop = threading.Event()          # set on Ctrl-C: the threads take no further vehicle
 
     def worker() -> None:
@@ -199,7 +191,6 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
             if progress is not None:
                 progress(n, len(runs))
 
-    wall0 = time.perf_counter()
     if threads == 1:
         worker()
     else:
@@ -212,4 +203,64 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
                 stop.set()
                 raise
     wall = time.perf_counter() - wall0
-    return BatchResult(results, errors, wall, threads, int(sum(steps)))
+    return BatchResult(results, errors, wall, threads, int(sum(steps)) + vsteps)
+
+
+def _vector_groups(plant, runs, duration, base, dt, threads, run, options, progress, results,
+                   errors):
+    """Fly the runs of each vector controller (one object, several runs) in the lockstep
+    engine, their results and errors written in place; returns (the iterator of the other
+    runs' indices, or None when there are none; their control steps; threads used)."""
+    from armftc.controllers.vector import is_vector_controller
+    groups: dict = {}
+    for i, r in enumerate(runs):
+        if is_vector_controller(r.controller):
+            groups.setdefault(id(r.controller), []).append(i)
+    if not groups:
+        return iter(range(len(runs))), 0, threads
+    steps = 0
+    for idx in groups.values():
+        got = _lockstep_batch(plant, [runs[i] for i in idx], duration, base, dt, threads, run,
+                              options)
+        for i, res, err in zip(idx, got.results, got.errors):
+            results[i], errors[i] = res, err
+        steps += got.control_steps
+        if progress is not None:
+            progress(sum(r is not None for r in results), len(runs))
+    done = {i for idx in groups.values() for i in idx}
+    rest = [i for i in range(len(runs)) if i not in done]
+    used = min(threads, max(len(v) for v in groups.values()))
+    return (iter(rest) if rest else None), steps, used
+
+
+def _lockstep_batch(plant, runs, duration, base, dt, threads, run, options):
+    """simulate_batch with one vector controller for all runs: the lockstep engine
+    (:mod:`armftc.sim.vector`), every vehicle its own plant."""
+    from armftc.sim.factory import PlantOptions, plant_builder
+    from armftc.sim.vector import Lockstep, fly
+
+    controller = runs[0].controller
+    build = plant_builder(plant, base, dt=dt,
+                          options=PlantOptions() if options is None else options)[0]
+    plants = []
+    for r in runs:
+        p = build(base if r.params is None else r.params)
+        if r.disturbance is not None:
+            p.disturbance = r.disturbance
+        p.reset(eta=r.reference(0.0).eta if r.eta0 is None else r.eta0, nu=r.nu0)
+        plants.append(p)
+    wall0 = time.perf_counter()
+    from armftc.controllers.vector import residual_laws
+    laws = residual_laws(controller, len(runs))
+    engine = Lockstep(plants, [r.reference for r in runs], duration, run=run,
+                      name=getattr(controller, "name", type(controller).__name__),
+                      telemetry_widths=getattr(controller, "telemetry_widths", {}),
+                      laws=laws, sensor_noise=[r.sensor_noise for r in runs],
+                      threads=threads)
+    try:
+        results = fly(engine, controller)
+    finally:
+        engine.close()
+    wall = time.perf_counter() - wall0
+    steps = sum(int(r.online.get("steps", 0)) for r in results)
+    return BatchResult(results, list(engine.errors), wall, threads, steps)
