@@ -238,3 +238,49 @@ def test_the_old_preset_name_still_gives_the_presets_parameters():
             assert AUVParams.preset(name) is vp.params
     with pytest.warns(DeprecationWarning), pytest.raises(ValueError, match="unknown vehicle"):
         AUVParams.preset("nautilus")
+
+
+@pytest.mark.parametrize("plant, vehicle, controller", [
+    ("mujoco", "paper", "armftc"), ("mujoco-4dof", "paper", "rise"),
+    ("mujoco", "bluerov2-heavy", "known"), ("mujoco-4dof", "bluerov2-heavy", "armftc")])
+def test_the_physics_only_model_flies_the_full_models_numbers_bit_for_bit(plant, vehicle,
+                                                                          controller):
+    """What a batch and the lockstep engine step (no textures, meshes, visual geoms) is the
+    full model to the last bit: with the paper's disturbance, sensor noise, and on the
+    BlueROV2 its thrusters, the roll-pitch hold and a Gauss-Markov current. A geom, site
+    or option whose removal changed a step would show here."""
+    from armftc.model.environment import SensorNoise
+    from armftc.sim.factory import PlantOptions, plant_builder
+    opts = PlantOptions() if vehicle == "paper" else PlantOptions(
+        vehicle=vehicle, actuators="thrusters", hold=None if plant == "mujoco-4dof" else
+        (8.0, 2.0), current=(0.2, 0.1, 0.0), current_tau=5.0, current_sigma=0.05, seed=3)
+    runs = []
+    for physics_only in (False, True):
+        build, veh = plant_builder(plant, None, options=opts, physics_only=physics_only)
+        p = build(veh.params)
+        runs.append(armftc.simulate(
+            p, armftc.make_controller(controller), armftc.Helix(), 1.5,
+            disturbance=armftc.make_disturbance("paper"),
+            sensor_noise=SensorNoise(sigma=(0.02,) * 4 + (0.01,) * 4, seed=5)))
+        if physics_only:
+            assert p.model.ngeom == 0 and p.model.ntex == 0 and p.model.nmesh == 0
+            assert p.model.nbuffer < veh.model.nbuffer / 100      # kilobytes, not megabytes
+            assert p.model.nsite == veh.model.nsite and p.model.nu == veh.model.nu
+    full, bare = runs
+    assert full.error is None and bare.error is None
+    for key in ("eta", "eta_dot", "nu", "tau_applied", "quat"):
+        assert np.array_equal(getattr(full, key), getattr(bare, key)), key
+    assert abs(full.eta[-1, 0] - full.eta[0, 0]) > 0.1        # it flew somewhere
+
+
+def test_a_model_whose_geoms_carry_its_inertia_keeps_them(tmp_path):
+    """physics_only() removes no geom that makes the body's mass: a model that takes its
+    inertia from its geoms (and one whose geoms collide) is stepped whole."""
+    xml = tmp_path / "geoms.xml"
+    xml.write_text("""<mujoco><option><flag contact="disable"/></option>
+      <worldbody><body name="auv"><freejoint/>
+        <geom type="box" size="0.5 0.2 0.2" density="1000"/></body></worldbody></mujoco>""")
+    v = Vehicle.load(xml)
+    p = v.physics_only()
+    assert p.model.ngeom == 1
+    assert np.array_equal(p.model.body_mass, v.model.body_mass)

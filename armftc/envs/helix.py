@@ -149,7 +149,7 @@ class _Task:
         self.nominal, self.reference = pre.params, pre.helix
         self.uncertainty = options.draws()
         self.build = plant_builder(options.plant, self.nominal, dt=options.dt,
-                                   options=options.plant_options())[0]
+                                   options=options.plant_options(), physics_only=True)[0]
         self.rngs = [seeding.np_random(i)[0] for i in range(n)]   # until reset(seed=...)
         self.episode_rows = options.steps * options.periods
         self.run = RunOptions(control_dt=options.engine_dt, decimation=self.episode_rows,

@@ -98,7 +98,8 @@ def _plant_factory(plant: str, params: AUVParams, dt: float, options=None):
             and opts.actuators != "thrusters":
         raise ValueError("model: the simplified plant has no MJCF model; a model only "
                          "brings its thrusters (actuators 'thrusters')")
-    return plant_builder(plant, params, dt=dt, options=opts, per_thread=True)[0]
+    return plant_builder(plant, params, dt=dt, options=opts, per_thread=True,
+                         physics_only=True)[0]
 
 
 def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
@@ -241,7 +242,8 @@ def _lockstep_batch(plant, runs, duration, base, dt, threads, run, options):
 
     controller = runs[0].controller
     build = plant_builder(plant, base, dt=dt,
-                          options=PlantOptions() if options is None else options)[0]
+                          options=PlantOptions() if options is None else options,
+                          physics_only=True)[0]
     plants = []
     for r in runs:
         p = build(base if r.params is None else r.params)

@@ -66,7 +66,7 @@ class PlantOptions:
 
 def plant_builder(plant: str, params: AUVParams | None = None, *, dt: float = 1e-3,
                   options: PlantOptions | None = None, disturbance=None,
-                  per_thread: bool = False):
+                  per_thread: bool = False, physics_only: bool = False):
     """``(build, vehicle)``: the one way every command, campaign and batch makes a plant.
 
     ``build(p)`` returns a plant of ``plant`` (a name of :data:`armftc.plants.PLANTS`) for
@@ -75,6 +75,9 @@ def plant_builder(plant: str, params: AUVParams | None = None, *, dt: float = 1e
     with and whose thrusters it allocates to), loaded with ``params`` (default: the
     preset's). ``per_thread``: the MuJoCo plants are built once per thread and given each
     ``p`` with ``set_params`` (what a batch does), instead of one plant per call.
+    ``physics_only``: the MuJoCo plants step :meth:`Vehicle.physics_only` (the same
+    numbers, bit for bit, from a model of kilobytes; nothing to render it with), where the
+    plants are many and never drawn: a batch, the lockstep engine, the environments.
     """
     from armftc.plants import PLANTS, make_plant
     from armftc.vehicles.vehicle import Vehicle
@@ -96,8 +99,10 @@ def plant_builder(plant: str, params: AUVParams | None = None, *, dt: float = 1e
                               thrusters=thrusters, current=current)
         return build, vehicle
 
+    stepped = vehicle.physics_only() if physics_only else vehicle
+
     def fresh():
-        return make_plant(plant, dt=dt, vehicle=vehicle, disturbance=disturbance,
+        return make_plant(plant, dt=dt, vehicle=stepped, disturbance=disturbance,
                           thrusters=thrusters, current=current)
     if not per_thread:
         def build(p):

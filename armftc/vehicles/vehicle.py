@@ -67,6 +67,68 @@ def _compiled(path: str, mtime_ns: int, size: int, not_simple: str | None) -> mu
         raise ValueError(f"could not load MJCF model {path}: {reason}") from None
 
 
+#: the model fields a step reads that removing what only draws must leave unchanged
+#: (:func:`physics_model` checks each)
+_DYNAMICS_FIELDS = ("body_mass", "body_inertia", "body_ipos", "body_iquat", "body_pos",
+                    "body_quat", "body_simple", "body_sameframe", "body_parentid",
+                    "body_jntadr", "body_dofadr", "body_subtreemass", "jnt_type", "jnt_axis",
+                    "jnt_pos", "jnt_qposadr", "jnt_dofadr", "dof_damping", "dof_armature",
+                    "dof_frictionloss", "dof_invweight0", "actuator_trntype",
+                    "actuator_trnid", "actuator_gear", "actuator_dyntype", "actuator_dynprm",
+                    "actuator_gaintype", "actuator_gainprm", "actuator_biastype",
+                    "actuator_biasprm", "actuator_ctrlrange", "actuator_ctrllimited",
+                    "actuator_forcerange", "actuator_forcelimited", "site_pos", "site_quat",
+                    "site_bodyid", "qpos0")
+
+
+def physics_model(path: Path, body: str = BODY) -> mujoco.MjModel:
+    """A fresh copy of ``path`` compiled without what only draws it: its textures,
+    materials, meshes, cameras, lights, and the geoms that cannot act (every geom when the
+    model disables contacts, else those that collide with nothing), unless the model takes
+    its inertia from its geoms. Sites stay (thrusters act at them). Where removing them
+    would change how the model steps (a dynamics field of :data:`_DYNAMICS_FIELDS`, the
+    sizes of the state, an option), the full model."""
+    st = path.stat()
+    return copy.copy(_physics_compiled(str(path), st.st_mtime_ns, st.st_size, body))
+
+
+@functools.lru_cache(maxsize=16)
+def _physics_compiled(path: str, mtime_ns: int, size: int, body: str) -> mujoco.MjModel:
+    full = _compiled(path, mtime_ns, size, None)
+    b = mujoco.mj_name2id(full, mujoco.mjtObj.mjOBJ_BODY, body)
+    not_simple = body if b > 0 and full.body_simple[b] else None
+    if not_simple is not None:
+        full = _compiled(path, mtime_ns, size, not_simple)
+    spec = mujoco.MjSpec.from_file(path)
+    if not_simple is not None:
+        spec.body(body).simple = 0
+    if spec.compiler.inertiafromgeom == mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_TRUE:
+        return full
+    no_contact = bool(full.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    for g in list(spec.geoms):
+        if no_contact or (g.contype == 0 and g.conaffinity == 0):
+            spec.delete(g)
+    for kind in (spec.cameras, spec.lights, spec.textures, spec.materials):
+        for e in list(kind):
+            spec.delete(e)
+    if not len(spec.geoms):
+        for e in list(spec.meshes):
+            spec.delete(e)
+    try:
+        m = spec.compile()
+    except Exception:       # e.g. a mesh a remaining geom needed: keep the full model
+        return full
+    same = (m.nq, m.nv, m.nu, m.na, m.nbody, m.njnt, m.nsite) == (
+        full.nq, full.nv, full.nu, full.na, full.nbody, full.njnt, full.nsite)
+    for name in ("timestep", "gravity", "density", "viscosity", "wind", "magnetic",
+                 "integrator", "disableflags", "enableflags"):
+        same = same and np.array_equal(np.asarray(getattr(m.opt, name)),
+                                       np.asarray(getattr(full.opt, name)))
+    for name in _DYNAMICS_FIELDS:
+        same = same and np.array_equal(getattr(m, name), getattr(full, name))
+    return m if same else full
+
+
 def write_params(model: mujoco.MjModel, body_id: int, params: AUVParams) -> None:
     """Write the rigid body of ``params`` into a compiled model: mass, inertia and CG of the
     body (principal axes = body axes) and gravity; the body's ``cg`` marker site, where it
@@ -136,6 +198,16 @@ class Vehicle:
             raise ValueError(f"dof: expected 6 (free body) or 4 (slides + yaw hinge), got {dof!r}")
         params = vp.params if params is None else params
         return cls.load(vp.models[dof], params=params, dof=dof)
+
+    def physics_only(self) -> "Vehicle":
+        """The same vehicle on a model without what only draws it (see
+        :func:`physics_model`): what the lockstep engine and a batch's plants step. It flies
+        exactly what this one flies, bit for bit, in a model of a few kilobytes instead of
+        megabytes (the skybox texture, the meshes), which N vehicles stepped in turn must
+        otherwise share the caches with."""
+        m = physics_model(self.path, self.body)
+        write_params(m, self.body_id, self.params)
+        return dataclasses.replace(self, model=m)
 
     # ------------------------------------------------------------------ structure
     @functools.cached_property
