@@ -313,3 +313,58 @@ def test_the_residual_laws_are_the_built_in_controllers():
     from armftc.controllers import CONTROLLERS
     from armftc.controllers.vector import RESIDUAL_LAWS
     assert RESIDUAL_LAWS == CONTROLLERS
+
+
+@pytest.mark.parametrize("options", [PlantOptions(), PlantOptions(
+    vehicle="bluerov2-heavy", actuators="thrusters", hold=(8.0, 2.0), current=(0.2, 0.0, 0.0))])
+def test_a_packed_vehicle_is_its_bundle_leaf_by_leaf(options):
+    """The kernels rebuild each vehicle from its row of the tables (armftc.engine.packed);
+    the rebuilt bundle must be the bundle: every array the same memory (address, shape,
+    strides, dtype: MuJoCo's strided warning counters too), every number the same value and
+    type. A leaf out of order, a wrong slot or a stride dropped shows here by its path."""
+    import numba as nb
+
+    from armftc.engine import packed
+
+    @nb.njit
+    def probe(tabs, i):
+        return packed.vehicle(tabs, i)
+
+    plants = [make_vehicle_plant("mujoco", options=options)[0] for _ in range(2)]
+    for p in plants:
+        p.reset(eta=armftc.Helix()(0.0).eta)
+    engine = Lockstep(plants, [armftc.Helix()] * 2, 0.1, laws=[make_controller("rise"),
+                                                                make_controller("rise")])
+    try:
+        for i in range(2):
+            want = packed.leaves(engine._bundles[i])
+            got = packed.leaves(probe(engine._vs, i))
+            assert len(got) == len(want) == packed.N_ARRAYS + packed.N_INTS + packed.N_FLOATS
+            for j, (g, w) in enumerate(zip(got, want)):
+                if isinstance(w, np.ndarray):
+                    assert (g.__array_interface__["data"][0], g.shape, g.strides, g.dtype) == (
+                        w.__array_interface__["data"][0], w.shape, w.strides, w.dtype), j
+                else:
+                    assert type(g) is type(w) and g == w, (j, g, w)
+    finally:
+        engine.close()
+
+
+def test_a_bundle_of_another_make_is_refused():
+    from armftc.engine import packed
+    plant = make_vehicle_plant("mujoco")[0]
+    engine = Lockstep([plant], [armftc.Helix()], 0.1)
+    try:
+        b = engine._bundles[0]
+        tabs = packed.tables(1)
+        bad = b._replace(out=b.out._replace(buf=np.zeros(96, dtype=np.float32)))
+        with pytest.raises(ValueError, match="array 54 is float32 1-D, expected float64"):
+            packed.pack(bad, tabs, 0)
+        bad = b._replace(out=b.out._replace(acc=np.zeros(54)[::2]))
+        with pytest.raises(ValueError, match="array 53 is not contiguous"):
+            packed.pack(bad, tabs, 0)
+        bad = b._replace(out=b.out._replace(row0=0.5))
+        with pytest.raises(ValueError, match="15 integers and 6 floats, expected 55, 16 and 5"):
+            packed.pack(bad, tabs, 0)
+    finally:
+        engine.close()

@@ -1,6 +1,7 @@
 """N vehicles in lockstep: the closed loop of :mod:`armftc.engine.loop` cut at the control
 law, so that a controller outside the engine (NumPy, PyTorch, a policy) computes the
-commands of all N vehicles at once, once per control period.
+commands of all N vehicles at once, once per control period. The vehicles ``vs`` are the
+rows of the tables of :mod:`armftc.engine.packed`.
 
 Per control period, for the vehicles ``lo .. hi - 1`` whose ``active`` flag is set, each at
 its own control step ``ks[i]`` (a vehicle reset in the middle of the others' runs starts
@@ -17,8 +18,9 @@ again at 0):
 
 These are the functions ``closed_loop`` calls, in the same order, so that a vehicle flies
 here exactly what ``simulate`` flies with the same commands, bit for bit. Each vehicle is a
-:data:`armftc.engine.layout.Vehicle` bundle in a numba typed List; a thread takes a slice of
-it (the kernels release the GIL).
+:data:`armftc.engine.layout.Vehicle` bundle, rebuilt from its row of the tables
+(:func:`armftc.engine.packed.vehicle`: no reference counting); a thread takes a slice of
+the rows (the kernels release the GIL).
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from armftc.engine import kernels as K
 from armftc.engine._base import _jit
 from armftc.engine.layout import BUF_LAW_CODE, BUF_TAU, PLANT_MUJOCO, ST_TIME_BACKWARDS
 from armftc.engine.loop import advance, observe, seen, views
+from armftc.engine.packed import vehicle
 
 #: columns of a row of ``obs``: what the controller sees (with sensor noise: the noisy
 #: pose, pose rate and body velocity; else the true ones), the true pose, pose rate and
@@ -78,7 +81,7 @@ def observe_many(vs, lo, hi, ks, active, obs):
     ``obs`` (N, OBS_SIZE)."""
     for i in range(lo, hi):
         if active[i]:
-            v = vs[i]
+            v = vehicle(vs, i)
             bv = views(v.out.buf)
             observe(ks[i], v.span, v.plant, v.sig, bv)
             _write_obs(v, bv, obs[i])
@@ -90,7 +93,7 @@ def observe_many_law(vs, lo, hi, ks, active, obs, tau0, code, law):
     command in ``tau0[i]`` and its return code in ``code[i]`` (0: ok)."""
     for i in range(lo, hi):
         if active[i]:
-            v = vs[i]
+            v = vehicle(vs, i)
             buf = v.out.buf
             bv = views(buf)
             t = observe(ks[i], v.span, v.plant, v.sig, bv)
@@ -123,7 +126,7 @@ def advance_many(vs, lo, hi, ks, active, tau, status):
     ``status[i]``; ks[i] goes on by one where it is 0."""
     for i in range(lo, hi):
         if active[i]:
-            v = vs[i]
+            v = vehicle(vs, i)
             buf = v.out.buf
             for a in range(4):
                 buf[BUF_TAU + a] = tau[i, a]
@@ -144,7 +147,7 @@ def hold_many(vs, lo, hi, ks, active, tau, obs, status):
     :func:`observe_many` in one pass (a vector environment's step)."""
     for i in range(lo, hi):
         if active[i]:
-            v = vs[i]
+            v = vehicle(vs, i)
             buf = v.out.buf
             bv = views(buf)
             bv[14][:] = np.nan
@@ -170,7 +173,7 @@ def hold_many_law(vs, lo, hi, ks, active, corr, n, obs, status, law):
     for i in range(lo, hi):
         if not active[i]:
             continue
-        v = vs[i]
+        v = vehicle(vs, i)
         buf = v.out.buf
         bv = views(buf)
         bv[14][:] = np.nan

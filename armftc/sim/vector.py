@@ -86,9 +86,8 @@ class Lockstep:
                  run=None, name: str = "vector", telemetry_widths: dict | None = None,
                  laws: Sequence | None = None, sensor_noise: Sequence | None = None,
                  threads: int | None = None):
-        from numba.typed import List
-
         from armftc.engine import lockstep as LS
+        from armftc.engine import packed
         from armftc.sim.runner import check_threads, control_steps, run_options
 
         plants, references = list(plants), list(references)
@@ -129,13 +128,16 @@ class Lockstep:
         self.plants = plants
         self._named = _Named(name)
         self._fused, self._results, self._acc = [None] * n, [None] * n, [None] * n
-        self._vs = List()
+        # each vehicle's bundle, kept alive here, and its row of the kernels' tables
+        self._bundles = [None] * n
+        self._vs = packed.tables(n)
         self._law_fn = None
         for i, (p, ref) in enumerate(zip(plants, references)):
             if p.dt != dt:
                 raise ValueError(f"plants[{i}]: expected step {dt} s, got {p.dt} s")
-            self._vs.append(self._vehicle(i, p, ref, None if self.laws is None else
-                                          self.laws[i], noise[i]))
+            self._bundles[i] = self._vehicle(i, p, ref, None if self.laws is None else
+                                             self.laws[i], noise[i])
+            packed.pack(self._bundles[i], self._vs, i)
         law_fn = self._law_fn
         if law_fn is not None and law_fn not in LS.LAW_OBSERVERS:
             raise ValueError("laws: the lockstep engine corrects armftc's own laws only")
@@ -211,7 +213,9 @@ class Lockstep:
             raise ValueError("replace: give a law exactly when the engine runs laws")
         if plant.dt != self.plants[0].dt:
             raise ValueError(f"plant: expected step {self.plants[0].dt} s, got {plant.dt} s")
-        self._vs[i] = self._vehicle(i, plant, reference, law, sensor_noise)
+        from armftc.engine import packed
+        self._bundles[i] = self._vehicle(i, plant, reference, law, sensor_noise)
+        packed.pack(self._bundles[i], self._vs, i)
         self.plants[i] = plant
         if law is not None:
             self.laws[i] = law
