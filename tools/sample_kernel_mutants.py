@@ -60,7 +60,7 @@ ROOT = Path(__file__).resolve().parents[1]
 FILES = ("armftc/engine/signals.py", "armftc/engine/model4.py",
          "armftc/engine/mujoco_step.py", "armftc/engine/laws.py", "armftc/engine/loop.py",
          "armftc/engine/effects.py", "armftc/engine/allocation.py",
-         "armftc/engine/lockstep.py")
+         "armftc/engine/lockstep.py", "armftc/engine/packed.py")
 EQUIVALENTS = ROOT / "docs" / "mutation-equivalents.md"
 _SWAP = {ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult,
          ast.Pow: ast.Mult, ast.Mod: ast.Mult}
