@@ -727,3 +727,27 @@ def test_kinematics_compute_in_double_precision_for_single_precision_input():
     np.testing.assert_array_equal(J_dot(psi32, r32), J_dot(psi, r))
     np.testing.assert_array_equal(body_to_world(psi32, v32), body_to_world(psi, v))
     np.testing.assert_array_equal(world_to_body(psi32, v32), world_to_body(psi, v))
+
+
+def test_roll_and_pitch_of_a_rotation_matrix_and_the_pitch_at_gimbal_lock():
+    """The kernels' ZYX roll and pitch (the capsize test reads them) of hand-built
+    rotations; at pitch +-90 deg round-off can put |R_zx| a bit past 1, where asin alone
+    gives NaN: the clamp must hold it to +-pi/2 (a NaN pitch never exceeds the capsize
+    angle, so a capsized vehicle would count as upright)."""
+    from armftc.engine import kernels as K
+
+    def R_of(roll, pitch, yaw):
+        cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch),
+                                  math.sin(pitch), math.cos(yaw), math.sin(yaw))
+        return np.array([cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr,
+                         sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr,
+                         -sp, cp * sr, cp * cr])
+
+    for roll, pitch, yaw in ((0.3, -0.5, 2.0), (-1.2, 0.7, -0.4), (2.5, 0.1, 0.0)):
+        R = R_of(roll, pitch, yaw)
+        assert K.roll_of(R) == pytest.approx(roll, abs=1e-14)
+        assert K.pitch_of(R) == pytest.approx(pitch, abs=1e-14)
+    for sign in (1.0, -1.0):
+        R = R_of(0.0, sign * math.pi / 2, 0.0)
+        R[6] = -sign * (1.0 + 2.0 ** -52)            # round-off past the end of asin's domain
+        assert K.pitch_of(R) == sign * math.pi / 2
