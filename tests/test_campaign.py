@@ -359,7 +359,12 @@ def test_the_shipped_specs_and_the_default_campaign_are_valid():
     from armftc.tune.spec import load_tune_spec
     specs = sorted((ROOT / "scenarios" / "campaigns").glob("*.toml"))
     assert {p.stem for p in specs} >= {"paper_uncertain", "stability_map", "tune_armftc"}
+    import importlib.util
     for p in specs:
+        if ".zip" in p.read_text() and importlib.util.find_spec("stable_baselines3") is None:
+            with pytest.raises(ValueError, match=r"needs stable-baselines3: pip install"):
+                load_spec(p)                 # a trained policy: the [rl] extra, said so
+            continue
         if p.stem.startswith("tune_"):      # a campaign plus a [tune] table (armftc-tune)
             spec = load_tune_spec(p).campaign
             with pytest.raises(ValueError, match="unknown key 'tune'"):

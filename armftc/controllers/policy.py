@@ -42,7 +42,11 @@ class PolicyController(VectorController):
             task = json.loads(task_file.read_text())
         except (json.JSONDecodeError, UnicodeDecodeError) as exc:
             raise ValueError(f"policy task {str(task_file)!r}: malformed JSON: {exc}") from None
-        from stable_baselines3 import PPO
+        try:
+            from stable_baselines3 import PPO
+        except ImportError:
+            raise ValueError(f"policy {str(p)!r}: flying a trained policy needs "
+                             "stable-baselines3: pip install 'armftc[rl]'") from None
         self.model = PPO.load(str(p), device="cpu")
         self.task = task
         self.name = f"policy:{p.stem}"
