@@ -183,7 +183,8 @@ def tune(spec: TuneSpec, out: str | Path, *, threads: int | None = None,
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=spec.evaluations, unit="candidate", dynamic_ncols=True)
+        done = len(Journal(out / "search").rows())      # a resumed search's finished ones
+        bar = tqdm(total=spec.evaluations, initial=done, unit="candidate", dynamic_ncols=True)
 
     def on_generation(state, rows):
         if bar is not None:
