@@ -58,7 +58,11 @@ def _new_es(x0, sigma0: float, popsize: int, seed: int):
     import cma
     opts = {"bounds": [0.0, 1.0], "popsize": int(popsize), "seed": int(seed) + 1,
             "randn": Randn(seed), "verbose": -9}
-    return cma.CMAEvolutionStrategy(list(map(float, x0)), float(sigma0), opts)
+    es = cma.CMAEvolutionStrategy(list(map(float, x0)), float(sigma0), opts)
+    # pycma's (unused, verbose -9) data logger keeps cwd + "outcmaes/": keep the pickled
+    # journal free of this machine's paths
+    es.logger.name_prefix = "outcmaes/"
+    return es
 
 
 class Journal:
