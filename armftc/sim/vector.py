@@ -135,9 +135,7 @@ class Lockstep:
         for i, (p, ref) in enumerate(zip(plants, references)):
             if p.dt != dt:
                 raise ValueError(f"plants[{i}]: expected step {dt} s, got {p.dt} s")
-            self._bundles[i] = self._vehicle(i, p, ref, None if self.laws is None else
-                                             self.laws[i], noise[i])
-            packed.pack(self._bundles[i], self._vs, i)
+            self._install(i, p, ref, None if self.laws is None else self.laws[i], noise[i])
         law_fn = self._law_fn
         if law_fn is not None and law_fn not in LS.LAW_OBSERVERS:
             raise ValueError("laws: the lockstep engine corrects armftc's own laws only")
@@ -161,6 +159,12 @@ class Lockstep:
         self._lock = threading.Lock()
         self._observed = False
         self._finished = False
+
+    def _install(self, i, p, ref, law, noise):
+        """Vehicle i's bundle, kept alive in ``_bundles``, written as row i of the tables."""
+        from armftc.engine import packed
+        self._bundles[i] = self._vehicle(i, p, ref, law, noise)
+        packed.pack(self._bundles[i], self._vs, i)
 
     def _vehicle(self, i, p, ref, law, noise):
         """Vehicle i's bundle (armftc.engine.layout.Vehicle), its result and statistics."""
@@ -213,9 +217,7 @@ class Lockstep:
             raise ValueError("replace: give a law exactly when the engine runs laws")
         if plant.dt != self.plants[0].dt:
             raise ValueError(f"plant: expected step {self.plants[0].dt} s, got {plant.dt} s")
-        from armftc.engine import packed
-        self._bundles[i] = self._vehicle(i, plant, reference, law, sensor_noise)
-        packed.pack(self._bundles[i], self._vs, i)
+        self._install(i, plant, reference, law, sensor_noise)
         self.plants[i] = plant
         if law is not None:
             self.laws[i] = law
