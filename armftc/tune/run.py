@@ -137,6 +137,19 @@ def _horizon_verdict(spec, val) -> str:
     return "Doubling the horizon changes verdicts: " + "; ".join(changed) + "."
 
 
+def _start_row(spec: TuneSpec, out: Path, threads: int) -> dict:
+    """The start gains' evaluation: read from ``out/start.json``, or run and written there."""
+    start_file = out / "start.json"
+    if start_file.is_file():
+        return json.loads(start_file.read_text())
+    start = evaluate_candidates(spec, [spec.x0()], threads=threads)[0]
+    start.update(generation=-1, evaluation=-1, restart=0, x=list(spec.x0()))
+    tmp = start_file.with_suffix(".tmp")
+    tmp.write_text(json.dumps(start, indent=2) + "\n")
+    os.replace(tmp, start_file)
+    return start
+
+
 def tune(spec: TuneSpec, out: str | Path, *, threads: int | None = None,
          workers: int | None = None, validate: bool = True, progress: bool = False,
          command: str | None = None, log=None) -> TuneResult:
@@ -168,15 +181,7 @@ def tune(spec: TuneSpec, out: str | Path, *, threads: int | None = None,
     thr = spec.campaign.thresholds().tracked_tail_rms_m
     say(describe(spec.objective, spec.campaign.n_runs, thr))
     timing: dict = {}
-    start_file = out / "start.json"
-    if start_file.is_file():
-        start = json.loads(start_file.read_text())
-    else:
-        start = evaluate_candidates(spec, [spec.x0()], threads=threads)[0]
-        start.update(generation=-1, evaluation=-1, restart=0, x=list(spec.x0()))
-        tmp = start_file.with_suffix(".tmp")
-        tmp.write_text(json.dumps(start, indent=2) + "\n")
-        os.replace(tmp, start_file)
+    start = _start_row(spec, out, threads)
     say(f"start gains: objective {start['objective']:.4f}, tracked {start['tracked']}/"
         f"{start['draws']}")
 
