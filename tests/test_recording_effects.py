@@ -295,3 +295,23 @@ def test_blueprint_shows_the_effects_only_when_present(tmp_path):
     assert isinstance(make_blueprint(extras=["thrust"]), rrb.Blueprint)  # names, no widths
     with pytest.raises(ValueError, match="thruster names"):
         make_blueprint(extras={"thrust": 8}, thrusters="t1")
+
+
+def test_a_thruster_fault_is_marked_from_its_onset(tmp_path):
+    """The recording shows the fault: an event at its onset and end, the thruster's arrow
+    magenta exactly while it is active (and the recorded force is what it delivers)."""
+    from armftc.viz.recording import FAULTS
+    opts = PlantOptions(vehicle=VEHICLE, actuators="thrusters",
+                        faults=("t2=failure@0.2-0.4",))
+    plant, result, data = _record(tmp_path / "f.rrd", noise=None, options=opts)
+    t, texts = _column(data[FAULTS], "TextLog:text")
+    np.testing.assert_allclose(t, [0.2, 0.4], atol=1e-9)
+    assert "t2 failed" in texts[0][0] and "t2 healthy again" in texts[1][0]
+    tc, colors = _column(data[THRUSTER_ARROWS], "Arrows3D:colors")
+    rgba = np.array(colors, dtype=np.uint32)
+    magenta = (rgba >> 8) == 0xC800C8
+    on = (tc >= 0.2 - 1e-9) & (tc < 0.4 - 1e-9)
+    np.testing.assert_array_equal(magenta[:, 1], on)
+    assert not magenta[:, [0, 2, 3, 4, 5, 6, 7]].any()
+    thrust = _thrust(data, plant)
+    assert np.all(thrust[on, 1] == 0.0) and np.any(thrust[~on, 1] != 0.0)

@@ -84,6 +84,16 @@ def build_parser() -> argparse.ArgumentParser:
                              "(without KP,KD: the vehicle preset's gains, "
                              f"{BLUEROV2_HEAVY.hold[0]:g},{BLUEROV2_HEAVY.hold[1]:g} for "
                              f"{BLUEROV2_HEAVY.name}; off unless given)")
+    parser.add_argument("--thruster-fault", action="append", default=[],
+                        metavar="NAME=KIND[:VALUE]@T0[-T1]",
+                        help="a thruster fault, repeatable (NAME: an actuator of the MJCF, "
+                             "t1..t8 on bluerov2-heavy; KIND: loss:SHARE_LEFT, failure, "
+                             "stuck:NEWTONS, bias:NEWTONS; from T0 to T1 s): "
+                             "--thruster-fault t1=failure@20")
+    parser.add_argument("--fault-aware", action="store_true",
+                        help="the allocation knows the thruster faults and redistributes "
+                             "over the healthy thrusters (default: it keeps commanding them "
+                             "as healthy)")
     parser.add_argument("--current", default=None, metavar="VX,VY,VZ",
                         help="ocean current, world frame, m/s (default: still water)")
     parser.add_argument("--current-variation", default=None, metavar="TAU,SIGMA",
@@ -206,7 +216,8 @@ def _main(argv: list[str] | None) -> int:
         vehicle=args.vehicle, model=_model_arg(args.model), actuators=args.actuators,
         hold=_hold(args.roll_pitch_hold, vp),
         current=None if args.current is None else parse_current(args.current),
-        current_tau=cur_tau, current_sigma=cur_sigma, seed=args.seed)
+        current_tau=cur_tau, current_sigma=cur_sigma, seed=args.seed,
+        faults=tuple(args.thruster_fault), fault_aware=args.fault_aware)
     noise = None if args.sensor_noise is None else \
         parse_sensor_noise(args.sensor_noise).with_seed(args.seed)
     # One vehicle, for the plant, the recording's hull and the frames.
@@ -329,6 +340,9 @@ def _fly(args, run, target, outputs, rec) -> int:
                                                      f"{cur_sigma:g} m/s)"))
     if noise is not None:
         effects.append("sensor noise")
+    faults = _faults_text(options)
+    if faults:
+        effects.append(faults)
     print(f"helix: {args.controller} on the {args.plant} plant ({args.vehicle}), "
           f"{args.duration:g} s, dt = {args.dt:g} s, disturbance {args.disturbance}, "
           f"{', '.join(effects)}, model {vehicle.path}", flush=True)
@@ -361,7 +375,8 @@ def _fly(args, run, target, outputs, rec) -> int:
         _finish(args, target, outputs, rec)
         print(f"{_prog()}: {diverged}", file=sys.stderr)
         if logger.outcome is not None:  # classified by the logger's on_end
-            print(f"outcome: {logger.outcome.summary()}", flush=True)
+            print(f"outcome: {logger.outcome.summary()}"
+                  + (f"; {faults}" if faults else ""), flush=True)
         _print_replay(args)
         return 1
 
@@ -373,10 +388,14 @@ def _fly(args, run, target, outputs, rec) -> int:
     print()
     print(format_table([result.metrics]))
     outcome = logger.outcome or classify(result)
-    print(f"outcome: {outcome.summary()}")
+    print(f"outcome: {outcome.summary()}" + (f"; {faults}" if faults else ""))
     if args.metrics is not None:
         outputs.add(args.metrics).write_text(
-            json.dumps({**result.metrics, **outcome.as_dict()}, indent=2) + "\n")
+            json.dumps({**result.metrics, **outcome.as_dict(),
+                        **({"thruster_faults": [str(f) for f in options.faults],
+                            "fault_aware": options.fault_aware}
+                           if options.faults or options.fault_aware else {})},
+                       indent=2) + "\n")
     _finish(args, target, outputs, rec)
     if args.metrics is not None:
         print(f"metrics written to {args.metrics}")
@@ -384,6 +403,14 @@ def _fly(args, run, target, outputs, rec) -> int:
         print(f"video written to {args.video}")
     _print_replay(args)
     return 0
+
+
+def _faults_text(options) -> str:
+    """"faults: t1 failed from 20 s (aware allocation)", or "" without faults."""
+    if not options.faults:
+        return "fault-aware allocation, no faults" if options.fault_aware else ""
+    return ("faults: " + ", ".join(f.describe() for f in options.faults)
+            + (" (aware allocation)" if options.fault_aware else " (unaware allocation)"))
 
 
 def _pair(flag: str, text: str) -> tuple[float, float]:

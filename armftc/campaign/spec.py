@@ -16,7 +16,9 @@ A spec (TOML, read with the standard library's ``tomllib``)::
     # for one component), "helix.<Helix field>", "uncertainty_level" (scales every
     # half-width of [uncertainty]), "vehicle" (a preset: "paper", "bluerov2-heavy"; its
     # parameters, MJCF and helix), "actuators" ("ideal", "thrusters"), "current"
-    # ([vx, vy, vz] m/s, world frame), "roll_pitch_hold" (true/false, thrusters only) and
+    # ([vx, vy, vz] m/s, world frame), "roll_pitch_hold" (true/false, thrusters only),
+    # "thruster_faults" (lists of faults, NAME=KIND[:VALUE]@T0[-T1] each, thrusters only:
+    # [[], ["t1=failure@20"]]), "fault_aware" (true/false: the allocation knows them) and
     # "gains.<field>" / "gains.<field>[i]" (a field of the controller's gain dataclass:
     # ARMFTCGains, RISEGains, a user controller's)
 
@@ -55,7 +57,7 @@ __all__ = ["CampaignSpec", "RunSpec", "load_spec", "GRID_FACTORS"]
 
 #: Grid factors that are not "params.*" or "helix.*".
 GRID_FACTORS = ("plant", "controller", "disturbance", "bg", "uncertainty_level", "vehicle",
-                "actuators", "current", "roll_pitch_hold")
+                "actuators", "current", "roll_pitch_hold", "thruster_faults", "fault_aware")
 
 _TOP = {"name", "seed", "draws", "duration", "dt", "control_dt", "grid", "uncertainty",
         "outcome", "eta0", "reach_threshold", "description", "gains"}
@@ -296,11 +298,16 @@ class CampaignSpec:
                 hold = vp.hold_gains()
             except ValueError as exc:
                 raise ValueError(f"campaign spec: roll_pitch_hold: {exc}") from None
-        return PlantOptions(vehicle=vp.name,
-                            actuators=factors.get("actuators", "ideal"),
-                            hold=hold,
-                            current=None if cur is None or not any(cur) else
-                            tuple(float(v) for v in cur))
+        try:
+            return PlantOptions(vehicle=vp.name,
+                                actuators=factors.get("actuators", "ideal"),
+                                hold=hold,
+                                current=None if cur is None or not any(cur) else
+                                tuple(float(v) for v in cur),
+                                faults=tuple(factors.get("thruster_faults", ())),
+                                fault_aware=factors.get("fault_aware", False))
+        except ValueError as exc:
+            raise ValueError(f"campaign spec: {exc}") from None
 
 
 def _check_factor(key: str, values: list) -> None:
@@ -334,7 +341,17 @@ def _check_factor(key: str, values: list) -> None:
     elif key == "actuators":
         from armftc.sim.factory import ACTUATORS
         one_of("actuators", ACTUATORS)
-    elif key == "roll_pitch_hold":
+    elif key == "thruster_faults":
+        from armftc.vehicles.faults import as_faults
+        for v in values:
+            if not (isinstance(v, list) and all(isinstance(x, str) for x in v)):
+                raise ValueError(f"{where}: expected lists of faults "
+                                 f"[\"NAME=KIND[:VALUE]@T0[-T1]\", ...], got {v!r}")
+            try:
+                as_faults(v)
+            except ValueError as exc:
+                raise ValueError(f"{where}: {exc}") from None
+    elif key in ("roll_pitch_hold", "fault_aware"):
         for v in values:
             if not isinstance(v, bool):
                 raise ValueError(f"{where}: expected true or false, got {v!r}")

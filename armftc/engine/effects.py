@@ -26,7 +26,9 @@ _M32 = 0xFFFFFFFF
 # the packed arrays' offsets (their meaning is in armftc.engine.layout)
 from armftc.engine.layout import (AUX_SCALE, AUX_SIZE, CUR_MEAN, CUR_NEXT,  # noqa: F401,E402
                                   CUR_SIGMA, CUR_SIZE, CUR_TAU, CUR_V, CUR_VDOT, SN_SIZE,
-                                  TP_KD, TP_KP, TP_N, TP_ROWS, TP_SIZE, TP_TAU)
+                                  TP_KD, TP_KP, TP_N, TP_ROWS, TP_SIZE, TP_TAU,
+                                  TP_FAULTS, TP_AWARE, TP_MASK, FT_GAIN, FT_OFFSET, FT_T0,
+                                  FT_T1, FT_GAIN0, FT_G, FT_B, FT_THRUST, FT_SIZE)
 
 
 def seed_state(seed: int) -> np.ndarray:
@@ -134,7 +136,9 @@ def thrusters_command(th, tau, rpy, p, q, wd, ctrl):
     bundle (armftc.engine.layout)."""
     tp, Ba, lo, hi, normals, offsets, work = th.tp, th.Ba, th.lo, th.hi, th.normals, \
         th.offsets, th.work
+    m = 4
     if tp[TP_ROWS] == 6.0:
+        m = 6
         kp, kd = tp[TP_KP], tp[TP_KD]
         wd[0] = tau[0]
         wd[1] = tau[1]
@@ -142,10 +146,78 @@ def thrusters_command(th, tau, rpy, p, q, wd, ctrl):
         wd[3] = -kp * rpy[0] - kd * p
         wd[4] = -kp * rpy[1] - kd * q
         wd[5] = tau[3]
-        return allocate(Ba, lo, hi, normals, offsets, wd[0:6], ctrl, work)
-    for i in range(4):
-        wd[i] = tau[i]
-    return allocate(Ba, lo, hi, normals, offsets, wd[0:4], ctrl, work)
+    else:
+        for i in range(4):
+            wd[i] = tau[i]
+    if tp[TP_AWARE] != 0.0 and tp[TP_MASK] != 0.0:
+        # the fault-aware allocation: thrust u delivers diag(g) u + b, so allocate the
+        # wrench less the offsets' over the columns scaled by the gains (thrusters_faults)
+        ft = th.ft
+        for k in range(m):
+            acc = 0.0
+            for i in range(Ba.shape[1]):
+                acc += Ba[k, i] * ft[FT_B, i]
+            wd[k] -= acc
+        return allocate(th.Bw, lo, hi, normals, th.hw, wd[0:m], ctrl, work)
+    return allocate(Ba, lo, hi, normals, offsets, wd[0:m], ctrl, work)
+
+
+@_jit
+def thrusters_faults(th, t):
+    """Bring the thrusters' faults (armftc.vehicles.faults) to time t. A fault is active
+    while t0 <= t < t1; when the active set changes: each thruster's gain and offset in
+    force (rows FT_G, FT_B of the table: 1 and 0 when healthy), the MuJoCo model's actuator
+    gain and bias (``gp``, ``bp``: MuJoCo's own actuator forces then carry the fault), and,
+    for the fault-aware allocation, its matrix Bw = Ba diag(g) and the offsets hw of the
+    attainable set of the faulted thrusters over the healthy set's facet normals (module
+    armftc.vehicles.faults: its facets are among those hyperplanes)."""
+    tp, ft = th.tp, th.ft
+    if tp[TP_FAULTS] == 0.0:
+        return
+    n = ft.shape[1]
+    mask = 0.0
+    bit = 1.0
+    for i in range(n):
+        if ft[FT_T0, i] <= t and t < ft[FT_T1, i]:
+            mask += bit
+        bit += bit
+    if mask == tp[TP_MASK]:
+        return
+    tp[TP_MASK] = mask
+    gp, bp = th.gp, th.bp
+    for i in range(n):
+        on = ft[FT_T0, i] <= t and t < ft[FT_T1, i]
+        g = ft[FT_GAIN, i] if on else 1.0
+        b = ft[FT_OFFSET, i] if on else 0.0
+        ft[FT_G, i] = g
+        ft[FT_B, i] = b
+        gp[i, 0] = ft[FT_GAIN0, i] * g
+        bp[i, 0] = ft[FT_GAIN0, i] * b
+    if tp[TP_AWARE] != 0.0:
+        Ba, Bw, lo, hi, normals, hw = th.Ba, th.Bw, th.lo, th.hi, th.normals, th.hw
+        m = Ba.shape[0]
+        for k in range(m):
+            for i in range(n):
+                Bw[k, i] = Ba[k, i] * ft[FT_G, i]
+        for f in range(normals.shape[0]):
+            acc = 0.0
+            for i in range(n):
+                pi = 0.0
+                for k in range(m):
+                    pi += normals[f, k] * Bw[k, i]
+                a = pi * lo[i]
+                b = pi * hi[i]
+                acc += a if a > b else b
+            hw[f] = acc
+
+
+@_jit
+def thrusters_delivered(th, act, out):
+    """out (n,): the thrusts the thrusters deliver, gain * act + offset (thrusters_faults),
+    for the lagging thrusts ``act``."""
+    ft = th.ft
+    for i in range(act.shape[0]):
+        out[i] = ft[FT_G, i] * act[i] + ft[FT_B, i]
 
 
 @_jit
@@ -171,7 +243,7 @@ def thrusters_lag(tp, ctrl, lo, hi, act, dt):
 
 __all__ = ["seed_state", "rng_next32", "rng_uniform", "rng_normal", "current_begin_step",
            "current_end_step", "sense", "thrusters_command", "thrusters_wrench",
-           "thrusters_lag"]
+           "thrusters_lag", "thrusters_faults", "thrusters_delivered"]
 
 
 # ----------------------------------------------------------------------------- plant steps
@@ -188,8 +260,14 @@ def actuate(fx, tau, tau_max, rpy, p, q):
     th_on, ctrl, act, ach, tau_a, aux = fx.th_on, fx.ctrl, fx.act, fx.ach, fx.tau_a, fx.aux
     phys = aux[8:12]
     if th_on:
-        aux[AUX_SCALE] = thrusters_command(fx.th, tau, rpy, p, q, aux[2:8], ctrl)
-        thrusters_wrench(fx.th.B6, act, ach)
+        th = fx.th
+        aux[AUX_SCALE] = thrusters_command(th, tau, rpy, p, q, aux[2:8], ctrl)
+        if th.tp[TP_FAULTS] != 0.0:
+            thrust = th.ft[FT_THRUST]
+            thrusters_delivered(th, act, thrust)
+            thrusters_wrench(th.B6, thrust, ach)
+        else:
+            thrusters_wrench(th.B6, act, ach)
         tau_a[0] = ach[0]
         tau_a[1] = ach[1]
         tau_a[2] = ach[2]
@@ -201,14 +279,16 @@ def actuate(fx, tau, tau_max, rpy, p, q):
 
 
 @_jit
-def mj_step_full(mj, tau, tau_max, tau_u, dt, fx):
-    """One step of the MuJoCo plant ``mj`` (the Mujoco bundle of armftc.engine.layout) with
-    its effects ``fx`` (MujocoPlant.effects): the actuator stage (thrust set-points into
-    ``ctrl`` = data.ctrl, whose lag MuJoCo integrates), the current over the step, then
-    ``mj_plant_step``. Returns its status."""
+def mj_step_full(mj, t, tau, tau_max, tau_u, dt, fx):
+    """One step, from time t, of the MuJoCo plant ``mj`` (the Mujoco bundle of
+    armftc.engine.layout) with its effects ``fx`` (MujocoPlant.effects): the thruster faults
+    at t, the actuator stage (thrust set-points into ``ctrl`` = data.ctrl, whose lag MuJoCo
+    integrates), the current over the step, then ``mj_plant_step``. Returns its status."""
     body, xmat, wsv, env = mj[2], mj[9], mj[13], mj[14][0]
     cur, rng, th_on, th, ctrl, act, ach, tau_a, aux = fx
     rpy = aux[12:15]
+    if th_on:
+        thrusters_faults(th, t)
     if th_on and th.tp[TP_ROWS] == 6.0:              # the roll and pitch hold reads them
         R = xmat[body]
         rpy[0] = K.roll_of(R)
@@ -237,6 +317,8 @@ def simplified_step_full(t, h, eta, q, tau, tau_max, mp, dist_kind, dist_p, tau_
     rpy[0] = 0.0
     rpy[1] = 0.0
     rpy[2] = eta[3]
+    if th_on:
+        thrusters_faults(th, t)
     actuate(fx, tau, tau_max, rpy, 0.0, 0.0)
     current_begin_step(cur, rng, h)
     K.simplified_step(t, h, eta, q, aux[8:12], mp, dist_kind, dist_p, tau_u_out, ws, cur)

@@ -91,8 +91,13 @@ Outputs = namedtuple("Outputs", "c_ext reach_threshold capsize_rad rows row0 acc
 #: (its Span's k0 and k1 unused: the engine names the control step)
 Vehicle = namedtuple("Vehicle", "span plant la sig out")
 #: a plant's thrusters for the kernels: packed parameters (armftc.engine.effects TP_*), the
-#: 6 x n wrench matrix, the allocation's matrix, limits, facet normals and offsets, scratch
-ThrusterArrays = namedtuple("ThrusterArrays", "tp B6 Ba lo hi normals offsets work")
+#: 6 x n wrench matrix, the allocation's matrix, limits, facet normals and offsets, scratch;
+#: then the faults (armftc.vehicles.faults): the table ``ft`` (FT_SIZE, n) (rows FT_*), the
+#: fault-aware allocation's matrix ``Bw`` and offsets ``hw`` (the healthy ones' shapes), and
+#: the MuJoCo model's actuator_gainprm and actuator_biasprm ``gp``, ``bp`` (n, 10) (of no
+#: model: scratch arrays of that shape)
+ThrusterArrays = namedtuple("ThrusterArrays", "tp B6 Ba lo hi normals offsets work ft Bw hw "
+                                              "gp bp")
 #: a plant's effects: the current and its generator, whether thrusters act, their arrays,
 #: the set-points (data.ctrl on the MuJoCo plants), the thrusts (data.act there), the
 #: achieved wrench (6,), the applied [X, Y, Z, N] (4,) and scratch ``aux``
@@ -123,9 +128,17 @@ CUR_V, CUR_VDOT, CUR_MEAN, CUR_TAU, CUR_SIGMA, CUR_NEXT = 0, 3, 6, 9, 10, 11
 #: sensor noise ``sn`` (SN_SIZE,) (armftc.model.environment.SensorNoise.packed)
 SN_SIZE = 16
 #: thruster parameters ``tp`` (TP_SIZE,): count, time constant (s), allocation rows (4 or
-#: 6), roll and pitch hold gains kp (N m/rad) and kd (N m s/rad)
-TP_N, TP_TAU, TP_ROWS, TP_KP, TP_KD = 0, 1, 2, 3, 4
+#: 6), roll and pitch hold gains kp (N m/rad) and kd (N m s/rad), whether the plant has
+#: thruster faults, whether its allocation knows them, and the faults active now (bit i:
+#: thruster i; the kernels' cache of the state the table's FT_G, FT_B rows hold)
+TP_N, TP_TAU, TP_ROWS, TP_KP, TP_KD, TP_FAULTS, TP_AWARE, TP_MASK = 0, 1, 2, 3, 4, 5, 6, 7
 TP_SIZE = 8
+#: the fault table ``ft`` (FT_SIZE, n), a column a thruster: while t0 <= t < t1 the thruster
+#: delivers gain * thrust + offset (N), else its thrust (t0 = inf: never); the MuJoCo
+#: model's healthy actuator gain; the gain and offset in force now (1, 0 when healthy); the
+#: thrust delivered at the last read-out (N)
+FT_GAIN, FT_OFFSET, FT_T0, FT_T1, FT_GAIN0, FT_G, FT_B, FT_THRUST = 0, 1, 2, 3, 4, 5, 6, 7
+FT_SIZE = 8
 #: ``aux`` (AUX_SIZE,) of the full plant steps: the last saturation scale, scratch
 AUX_SIZE = 16
 AUX_SCALE = 0

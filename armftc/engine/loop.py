@@ -41,7 +41,7 @@ from armftc.engine.layout import (  # noqa: F401  (the ACC_*, X_* names: loop.* 
     C_NU, DIST_NONE, PLANT_MUJOCO, R_E, R_ETA, R_ETA_D, R_ETA_D_DOT, R_ETA_DOT, R_POS, R_QUAT,
     R_RPY, R_T, R_TAU, R_TAU_A, R_TAU_D, ROW_FIXED, ST_NONFINITE_COMMAND, ST_NONFINITE_STATE,
     ST_OK, ST_TIME_BACKWARDS, X_CURRENT, X_SCALE, X_SEEN, X_SETPOINT, X_SIZE, X_THRUST,
-    X_WRENCH, Mujoco, Simplified)
+    X_WRENCH, FT_THRUST, TP_FAULTS, Mujoco, Simplified)
 
 #: the per-step pieces of the closed loop, inlined into it (numba's IR inliner) so that the
 #: loop compiles to one function, as fast as it was before it was cut for the lockstep engine
@@ -261,7 +261,13 @@ def advance(k, t, span, plant, la, sig, out, bv):
             row[R_RPY + i] = rpy[i]
         for i in range(tel_idx.shape[0]):
             row[tel_s + i] = cs[tel_idx[i]]
-        _put(row, c_ext[X_THRUST], act, act.shape[0])      # the thrust at t_k
+        if th_on and fx.th.tp[TP_FAULTS] != 0.0:           # the thrust delivered at t_k
+            E.thrusters_faults(fx.th, steps[0] * dt)
+            thrust = fx.th.ft[FT_THRUST]
+            E.thrusters_delivered(fx.th, act, thrust)
+            _put(row, c_ext[X_THRUST], thrust, act.shape[0])
+        else:
+            _put(row, c_ext[X_THRUST], act, act.shape[0])  # the thrust at t_k
         _put(row, c_ext[X_CURRENT], cur, 3)
         _put(row, c_ext[X_SEEN], m_eta, 4)
     # the plant over one control period
@@ -276,7 +282,7 @@ def advance(k, t, span, plant, la, sig, out, bv):
                 K.mj_readout(body, nnu == 6, xpos, xmat, xquat, ws, nv, s_eta, s_eta_dot,
                              s_nu4, s_rpy)
             K.disturbance(dist_kind, tp, eta if sub == 0 else s_eta, dist_p, tau_u)
-            st = E.mj_step_full(mj, tau, tau_max, tau_u, dt, fx)
+            st = E.mj_step_full(mj, tp, tau, tau_max, tau_u, dt, fx)
             steps[0] += 1
             if st != 0:
                 for i in range(4):

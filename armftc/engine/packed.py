@@ -1,8 +1,8 @@
 """The lockstep engine's vehicles as rows of four tables instead of a list of bundles.
 
-A :data:`~armftc.engine.layout.Vehicle` bundle is a tree of named tuples holding 55 arrays
+A :data:`~armftc.engine.layout.Vehicle` bundle is a tree of named tuples holding 60 arrays
 and 21 numbers. Fetched from a numba typed List, every array in it is reference-counted
-on the way in and out (110 atomic operations on 55 separately allocated headers) and the
+on the way in and out (120 atomic operations on 60 separately allocated headers) and the
 whole tree is copied: about 2-4 us a vehicle and a control period, a third of what a
 period of the 6-DOF plant costs, and with N vehicles in turn each header is a cache miss.
 
@@ -32,7 +32,7 @@ from armftc.engine.layout import (Effects, LawArgs, Mujoco, MjWorkspace, Outputs
                                   Signals, Simplified, Span, ThrusterArrays, Vehicle)
 
 #: arrays, integers (and flags) and floats of one bundle
-N_ARRAYS, N_INTS, N_FLOATS = 55, 16, 5
+N_ARRAYS, N_INTS, N_FLOATS = 60, 16, 5
 
 _inline = nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 
@@ -103,7 +103,8 @@ _F, _I = np.dtype(np.float64), np.dtype(np.int64)
 _ARRAYS = ([(_I, 1)] + [(_F, 1)] * 7 + [(_F, 2)] * 3 + [(np.dtype(np.int32), 1), (_F, 1)]
            + [(_F, 2)] * 9 + [(_F, 1), (_F, 2)] + [(_F, 1), (_F, 2), (_F, 2), (_F, 1)]
            + [(_F, 1), (_I, 1), (_F, 1), (_F, 2), (_F, 2), (_F, 1), (_F, 1), (_F, 2)]
-           + [(_F, 1)] * 10 + [(_I, 1)] + [(_F, 1)] * 3 + [(_I, 1), (_I, 1), (_F, 2)]
+           + [(_F, 1)] * 2 + [(_F, 2), (_F, 2), (_F, 1), (_F, 2), (_F, 2)]
+           + [(_F, 1)] * 8 + [(_I, 1)] + [(_F, 1)] * 3 + [(_I, 1), (_I, 1), (_F, 2)]
            + [(_F, 1)] * 2)
 _WARNING = 11
 assert len(_ARRAYS) == N_ARRAYS
@@ -146,13 +147,15 @@ def vehicle(tabs, i):
                 _strided_i4(p, s, 11), _f1(p, s, 12), ws,
                 (_f1(p, s, 24), _f2(p, s, 25), _f2(p, s, 26), _f1(p, s, 27)))
     th = ThrusterArrays(_f1(p, s, 30), _f2(p, s, 31), _f2(p, s, 32), _f1(p, s, 33),
-                        _f1(p, s, 34), _f2(p, s, 35), _f1(p, s, 36), _f1(p, s, 37))
-    fx = Effects(_f1(p, s, 28), _i1(p, s, 29), n[10] != 0, th, _f1(p, s, 38),
-                 _f1(p, s, 39), _f1(p, s, 40), _f1(p, s, 41), _f1(p, s, 42))
-    plant = PlantArgs(n[5], simplified, mj, fx, _f1(p, s, 43))
-    la = LawArgs(_f1(p, s, 44), _f1(p, s, 45), _i1(p, s, 46), n[11])
-    sig = Signals(n[12], _f1(p, s, 47), n[13], _f1(p, s, 48), n[14] != 0, _f1(p, s, 49),
-                  _i1(p, s, 50))
-    out = Outputs(_i1(p, s, 51), f[3], f[4], _f2(p, s, 52), n[15], _f1(p, s, 53),
-                  _f1(p, s, 54))
+                        _f1(p, s, 34), _f2(p, s, 35), _f1(p, s, 36), _f1(p, s, 37),
+                        _f2(p, s, 38), _f2(p, s, 39), _f1(p, s, 40), _f2(p, s, 41),
+                        _f2(p, s, 42))
+    fx = Effects(_f1(p, s, 28), _i1(p, s, 29), n[10] != 0, th, _f1(p, s, 43),
+                 _f1(p, s, 44), _f1(p, s, 45), _f1(p, s, 46), _f1(p, s, 47))
+    plant = PlantArgs(n[5], simplified, mj, fx, _f1(p, s, 48))
+    la = LawArgs(_f1(p, s, 49), _f1(p, s, 50), _i1(p, s, 51), n[11])
+    sig = Signals(n[12], _f1(p, s, 52), n[13], _f1(p, s, 53), n[14] != 0, _f1(p, s, 54),
+                  _i1(p, s, 55))
+    out = Outputs(_i1(p, s, 56), f[3], f[4], _f2(p, s, 57), n[15], _f1(p, s, 58),
+                  _f1(p, s, 59))
     return Vehicle(span, plant, la, sig, out)

@@ -144,6 +144,7 @@ class Plant(abc.ABC):
             raise ValueError(f"current: expected None or armftc.model.environment.Current, got "
                              f"{type(current).__name__}")
         self.thrusters, self.current = actuators, current
+        self.faults, self.fault_aware = (), False
         if actuators is not None:
             th = actuators.kernel_args()
             n = actuators.n
@@ -151,7 +152,8 @@ class Plant(abc.ABC):
             n = 1
             th = ThrusterArrays(np.zeros(E.TP_SIZE), np.zeros((6, 1)), np.zeros((4, 1)),
                                 np.zeros(1), np.zeros(1), np.zeros((1, 4)), np.zeros(1),
-                                np.zeros(1))
+                                np.zeros(1), np.zeros((E.FT_SIZE, 1)), np.zeros((4, 1)),
+                                np.zeros(1), np.zeros((1, 10)), np.zeros((1, 10)))
         ctrl = np.zeros(n) if ctrl is None else ctrl
         act = np.zeros(n) if act is None else act
         cur, rng = (Current() if current is None else current).packed()
@@ -171,11 +173,83 @@ class Plant(abc.ABC):
         for a in (fx.ctrl, fx.act, fx.ach, fx.tau_a, fx.aux):
             a[...] = 0.0
         fx.aux[E.AUX_SCALE] = 1.0
+        if fx.th.tp[E.TP_FAULTS] != 0.0:          # healthy until the first fault begins
+            th = fx.th
+            th.tp[E.TP_MASK] = 0.0
+            th.ft[E.FT_G] = 1.0
+            th.ft[E.FT_B] = 0.0
+            th.ft[E.FT_THRUST] = 0.0
+            th.Bw[...] = th.Ba
+            th.hw[...] = th.offsets
+            th.gp[:, 0] = th.ft[E.FT_GAIN0]
+            th.bp[:, 0] = 0.0
+
+    def _actuator_params(self):
+        """The model arrays that carry a thruster's fault: (actuator_gainprm, actuator_biasprm,
+        actuator_biastype, the healthy biastype and biasprm) of the plant's own MuJoCo model,
+        or None (the 4-DOF model: the kernel applies the fault to the thrust itself, and
+        writes its gains into scratch arrays of the same shape)."""
+        return None
+
+    def set_faults(self, faults=(), *, aware: bool = False) -> None:
+        """Give this plant's thrusters the faults ``faults`` (armftc.vehicles.faults:
+        ThrusterFault or their text forms, ``()``: healthy) and an allocation that knows
+        them (``aware``) or not, then reset the thrusters and the current (as before a run).
+        Raises ValueError on the ideal actuator, for unknown thrusters, bad values, or an
+        aware allocation left without the thrusters to span its axes."""
+        import mujoco
+
+        from armftc.engine import effects as E
+        from armftc.vehicles.faults import as_faults, check_aware, fault_table
+
+        faults = as_faults(faults)
+        if self.thrusters is None:
+            if faults or aware:
+                raise ValueError("thruster faults need thrusters (actuators 'thrusters')")
+            return
+        if aware not in (True, False):
+            raise ValueError(f"aware: expected True or False, got {aware!r}")
+        fault_table(faults, self.thrusters)       # names, values, one fault a thruster
+        if aware:
+            check_aware(faults, self.thrusters)
+        self._reset_effects()                     # the model's actuators healthy again
+        base = self.thrusters.kernel_args()
+        params = self._actuator_params()
+        gp, bp = base.gp, base.bp
+        if params is not None:
+            gainprm, biasprm, biastype, healthy_type, healthy_prm = params
+            biastype[:] = healthy_type
+            biasprm[:] = healthy_prm
+            if faults:
+                gp, bp = gainprm, biasprm
+                for f in faults:
+                    i = self.thrusters.names.index(f.thruster)
+                    if f.offset != 0.0:               # MuJoCo adds biasprm[0] from now on
+                        biastype[i] = mujoco.mjtBias.mjBIAS_AFFINE
+                        biasprm[i, :] = 0.0
+        ft = fault_table(faults, self.thrusters, gp[:, 0].copy())
+        tp = base.tp.copy()
+        tp[E.TP_FAULTS] = 1.0 if faults else 0.0
+        tp[E.TP_AWARE] = 1.0 if aware else 0.0
+        self.faults, self.fault_aware = faults, bool(aware)
+        self._fx = self._fx._replace(th=base._replace(tp=tp, ft=ft, Bw=base.Ba.copy(),
+                                                      hw=base.offsets.copy(), gp=gp, bp=bp))
+        self._reset_effects()
 
     @property
     def thrust(self) -> np.ndarray | None:
-        """(n,) the thrusters' forces now (N), or None with the ideal actuator."""
-        return None if self.thrusters is None else self._fx.act.copy()
+        """(n,) the thrusters' forces now (N), or None with the ideal actuator: their
+        lagging thrusts, or with faults what the thrusters deliver of them now."""
+        if self.thrusters is None:
+            return None
+        from armftc.engine import effects as E
+        th = self._fx.th
+        if th.tp[E.TP_FAULTS] == 0.0:
+            return self._fx.act.copy()
+        E.thrusters_faults(th, self.t)
+        out = np.empty(self.thrusters.n)
+        E.thrusters_delivered(th, self._fx.act, out)
+        return out
 
     @property
     def thrust_setpoint(self) -> np.ndarray | None:

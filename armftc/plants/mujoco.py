@@ -135,6 +135,7 @@ class MujocoPlant(Plant):
                            ctrl=d.ctrl if thrusters is not None else None,
                            act=d.act if thrusters is not None else None)
         self._buf = np.zeros(16)                  # eta, eta_dot, nu4, rpy of the read-out
+        self._bias0 = (model.actuator_biastype.copy(), model.actuator_biasprm.copy())
         self.reset()
 
     def set_params(self, params) -> None:
@@ -150,6 +151,10 @@ class MujocoPlant(Plant):
         self.hydrodynamics = Hydrodynamics(params)
         self._hp = self.hydrodynamics.packed
         self.reset()
+
+    def _actuator_params(self):
+        m = self.model
+        return (m.actuator_gainprm, m.actuator_biasprm, m.actuator_biastype) + self._bias0
 
     def _bundle(self):
         """The kernels' Mujoco bundle (armftc.engine.layout) of this plant."""
@@ -219,7 +224,7 @@ class MujocoPlant(Plant):
         else:
             tau_u = self.disturbance_force(self.t, self.eta, self.nu4)
         self.tau_disturbance = tau_u
-        status = effects.mj_step_full(self._bundle(),
+        status = effects.mj_step_full(self._bundle(), self.t,
                                       np.ascontiguousarray(self.tau_commanded, dtype=float),
                                       self._tau_max, np.ascontiguousarray(tau_u, dtype=float),
                                       self.dt, self._fx)

@@ -32,6 +32,8 @@ class PlantOptions:
     current_tau: float | None = None
     current_sigma: float = 0.0
     seed: int = 0
+    faults: tuple = ()
+    fault_aware: bool = False
 
     def __post_init__(self):
         preset(self.vehicle)                # ValueError naming the presets
@@ -43,6 +45,19 @@ class PlantOptions:
                              "actuators 'thrusters'")
         if self.current_tau is not None and self.current is None:
             object.__setattr__(self, "current", (0.0, 0.0, 0.0))
+        from armftc.vehicles.faults import as_faults
+        object.__setattr__(self, "faults", as_faults(self.faults))
+        if (self.faults or self.fault_aware) and self.actuators != "thrusters":
+            raise ValueError("thruster faults and the fault-aware allocation act on the "
+                             "thrusters: they need actuators 'thrusters'")
+        if self.fault_aware not in (True, False):
+            raise ValueError(f"fault_aware: expected true or false, got {self.fault_aware!r}")
+
+    def with_faults(self, plant):
+        """``plant`` with these options' thruster faults and allocation (armftc.vehicles.faults)."""
+        if self.faults or self.fault_aware:
+            plant.set_faults(self.faults, aware=self.fault_aware)
+        return plant
 
     def current_model(self):
         from armftc.model.environment import Current
@@ -95,15 +110,16 @@ def plant_builder(plant: str, params: AUVParams | None = None, *, dt: float = 1e
     thrusters, current = opts.thrusters(vehicle), opts.current_model()
     if plant == "simplified":
         def build(p):
-            return make_plant("simplified", p, dt=dt, disturbance=disturbance,
-                              thrusters=thrusters, current=current)
+            return opts.with_faults(make_plant("simplified", p, dt=dt, disturbance=disturbance,
+                                               thrusters=thrusters, current=current))
         return build, vehicle
 
     stepped = vehicle.physics_only() if physics_only else vehicle
 
     def fresh():
-        return make_plant(plant, dt=dt, vehicle=stepped, disturbance=disturbance,
-                          thrusters=thrusters, current=current)
+        return opts.with_faults(make_plant(plant, dt=dt, vehicle=stepped,
+                                           disturbance=disturbance, thrusters=thrusters,
+                                           current=current))
     if not per_thread:
         def build(p):
             made = fresh()

@@ -154,9 +154,13 @@ class Thrusters:
     def kernel_args(self):
         """The kernels' ThrusterArrays bundle (armftc.engine.layout) of these thrusters."""
         from armftc.engine.layout import ThrusterArrays
+        from armftc.vehicles.faults import fault_table
         a = self.allocation
+        gp, bp = np.zeros((self.n, 10)), np.zeros((self.n, 10))
+        gp[:, 0] = 1.0
         return ThrusterArrays(self.packed, np.ascontiguousarray(self.B), a.B, a.lo, a.hi,
-                              a.normals, a.offsets, np.zeros(a.work_size))
+                              a.normals, a.offsets, np.zeros(a.work_size),
+                              fault_table((), self), a.B, a.offsets, gp, bp)
 
     def allocate(self, tau, rpy=(0.0, 0.0, 0.0), pq=(0.0, 0.0)) -> tuple[np.ndarray, float]:
         """(set-points (n,), saturation scale s) for the body command ``tau`` (4,)."""

@@ -43,6 +43,9 @@ Real-vehicle effects (only when ``result.extras`` holds them, :mod:`armftc.engin
   thrusters/<name>           each thruster's force, N (names escaped as entity path parts)
   thrusters/<name>/setpoint  its allocation set-point, N
   thrusters/<name>/limit     [hi, lo], two rows spanning the run
+  faults                     TextLog events: each thruster fault's onset and end
+                             (armftc.vehicles.faults); the faulted thruster's arrow is
+                             magenta while the fault is active
   thrust/allocation_scale    1 when the command was achievable, < 1 when it was scaled down
   thrust/achieved/{X,Y,Z,K,M,N}  the body wrench the thrusts produced (= B @ thrust of the
                              row), N and N m; X, Y, Z, N are drawn in the thrust/<axis> views
@@ -89,7 +92,7 @@ from armftc.sim.outcome import OutcomeThresholds, classify
 __all__ = ["RerunLogger", "make_blueprint", "open_recording", "metrics_markdown",
            "read_recording", "read_video_stream", "TIMELINE", "VEHICLE", "DESIRED_PATH", "ACTUAL_PATH", "ERROR",
            "S_NORM", "THRUST", "CONTROLLER", "ATTITUDE", "DISTURBANCE", "METRICS",
-           "ERROR_MESSAGE", "CAMERA", "effects_layout", "THRUSTERS", "THRUSTER_ARROWS",
+           "ERROR_MESSAGE", "CAMERA", "effects_layout", "THRUSTERS", "THRUSTER_ARROWS", "FAULTS",
            "ALLOCATION_SCALE", "ACHIEVED", "CURRENT", "CURRENT_ARROW", "SEEN", "POSE",
            "SEEN_PATH", "THRUST_ARROW_SCALE", "CURRENT_ARROW_SCALE", "CURRENT_ARROW_LIFT",
            "WRENCH_AXES"]
@@ -113,6 +116,7 @@ CAMERA = "camera/chase"
 # real-vehicle effects (result.extras)
 THRUSTERS = "thrusters"                 # thrusters/<name>, .../setpoint, .../limit
 THRUSTER_ARROWS = "world/vehicle/thrusters"
+FAULTS = "faults"                       # TextLog: the thruster faults' onsets and ends
 ALLOCATION_SCALE = "thrust/allocation_scale"
 ACHIEVED = "thrust/achieved"            # thrust/achieved/X ... thrust/achieved/N
 CURRENT = "current"                     # current/x, current/y, current/z
@@ -148,6 +152,7 @@ _ARROW_ZERO = np.array([150.0, 150.0, 150.0])
 _ARROW_POS = np.array([255.0, 140.0, 0.0])
 _ARROW_NEG = np.array([40.0, 120.0, 255.0])
 _ARROW_SATURATED = np.array([230.0, 30.0, 30.0])
+_ARROW_FAULT = np.array([200.0, 0.0, 200.0])
 
 
 # ----------------------------------------------------------------------------- blueprint
@@ -172,11 +177,12 @@ def effects_layout(plant, sensor_noise=None) -> dict:
     from armftc.sim.adapter import extra_widths
     th = getattr(plant, "thrusters", None)
     return {"extras": extra_widths(plant, sensor_noise is not None),
-            "thrusters": () if th is None else tuple(th.names)}
+            "thrusters": () if th is None else tuple(th.names),
+            "faults": bool(getattr(plant, "faults", ()))}
 
 
 def make_blueprint(*, telemetry=(), has_video: bool = False, extras=None,
-                   thrusters=None) -> rrb.Blueprint:
+                   thrusters=None, faults: bool = False) -> rrb.Blueprint:
     """The default layout: 3-D scene, camera and metrics on the left; tracking error, ||s||,
     thrust, the controller's telemetry (one tab per key of ``telemetry``, a dict or a
     sequence of key names), attitude and disturbance on the right. Series colours are view
@@ -192,7 +198,8 @@ def make_blueprint(*, telemetry=(), has_video: bool = False, extras=None,
     with "seen_eta": a "seen vs true" tab per axis next to the tracking error, and the
     seen position's points in the scene. ``thrusters``: the thruster names (or the
     :class:`~armftc.vehicles.actuators.Thrusters`), for the per-thruster tabs; without them the
-    thrusters tab shows ``thrusters/**`` in one view. :func:`effects_layout` gives both.
+    thrusters tab shows ``thrusters/**`` in one view. ``faults``: the run has thruster
+    faults (a "faults" log in the thrusters tabs). :func:`effects_layout` gives all three.
     """
     keys = list(telemetry)
     ext = set(extras or ())
@@ -250,6 +257,8 @@ def make_blueprint(*, telemetry=(), has_video: bool = False, extras=None,
             f"{THRUSTERS}/{n}/setpoint": rr.SeriesLines(colors=[_COMMAND_COLORS[0]]),
             f"{THRUSTERS}/{n}/limit": rr.SeriesLines(colors=[_LIMIT_COLOR] * 2,
                                                      widths=[1.0] * 2)}) for n in names]
+        if faults:
+            tabs.insert(1, rrb.TextLogView(origin=FAULTS, name="faults"))
         if "allocation_scale" in ext:
             tabs.append(rrb.TimeSeriesView(origin=ALLOCATION_SCALE, name="allocation scale",
                                            overrides={ALLOCATION_SCALE: rr.SeriesLines(
@@ -491,6 +500,7 @@ class RerunLogger:
         ext = result.extras
         th = getattr(plant, "thrusters", None)
         self._arrows = None      # (site_pos, site_dir, lo, hi) of the thruster arrows
+        self._faults = []
         self._thruster_paths = []
         d = self.decimation   # seen points every 0.05 s, on rows the logger keeps
         self._seen_stride = d * max(1, int(round(0.05 / (result.row_dt * d))))
@@ -510,6 +520,7 @@ class RerunLogger:
                     self._log(f"{path}/limit", rr.SeriesLines(names=["hi", "lo"]), static=True)
                     self._send(f"{path}/limit", t_span,
                                rr.Scalars.columns(scalars=np.tile([hi[i], lo[i]], (2, 1))))
+                self._log_faults(plant, th, t_span)
                 if th.site_pos is not None and th.site_dir is not None:
                     self._arrows = (np.asarray(th.site_pos, dtype=float),
                                     np.asarray(th.site_dir, dtype=float), lo, hi)
@@ -532,14 +543,34 @@ class RerunLogger:
             self._log(SEEN_PATH, rr.Points3D.from_fields(colors=[_SEEN_PATH_COLOR],
                                                          radii=[0.006]), static=True)
 
-    def _arrow_colors(self, thrust: np.ndarray) -> np.ndarray:
-        """(rows * n, 4) uint8 colours of the thruster arrows (module docstring)."""
+    def _log_faults(self, plant, th, t_span) -> None:
+        """The plant's thruster faults as TextLog events (onset, end) within the run."""
+        self._faults = []        # (thruster index, start, end) for the arrows' colour
+        for f in getattr(plant, "faults", ()) or ():
+            self._faults.append((th.names.index(f.thruster), f.start, f.end))
+            times, texts = [], []
+            if f.start <= t_span[1]:
+                times.append(f.start)
+                texts.append(f"{f.describe()}")
+            if f.end <= t_span[1]:
+                times.append(f.end)
+                texts.append(f"{f.thruster} healthy again at {f.end:g} s")
+            if times:
+                self._send(FAULTS, np.asarray(times), rr.TextLog.columns(
+                    text=texts, level=["WARN"] * len(texts)))
+
+    def _arrow_colors(self, thrust: np.ndarray, t=None) -> np.ndarray:
+        """(rows * n, 4) uint8 colours of the thruster arrows (module docstring) at the
+        rows' times ``t``: a faulted thruster's magenta while its fault is active."""
         _, _, lo, hi = self._arrows
         frac = np.where(thrust >= 0, thrust / hi, thrust / lo)      # 0 .. 1 of its limit
         f = np.clip(frac, 0.0, 1.0)[..., None]
         base = np.where((thrust >= 0)[..., None], _ARROW_POS, _ARROW_NEG)
         rgb = _ARROW_ZERO + f * (base - _ARROW_ZERO)
         rgb = np.where((frac >= 1.0 - 1e-6)[..., None], _ARROW_SATURATED, rgb)
+        if t is not None:
+            for i, t0, t1 in getattr(self, "_faults", ()):
+                rgb[(t >= t0) & (t < t1), i] = _ARROW_FAULT
         out = np.full((*thrust.shape, 4), 255, dtype=np.uint8)
         out[..., :3] = np.rint(rgb).astype(np.uint8)
         return out.reshape(-1, 4)
@@ -560,7 +591,7 @@ class RerunLogger:
                 _, dirs, _, _ = self._arrows
                 vec = (dirs[None] * (thrust * THRUST_ARROW_SCALE)[..., None]).reshape(-1, 3)
                 self._send(THRUSTER_ARROWS, t, rr.Arrows3D.columns(
-                    vectors=vec, colors=self._arrow_colors(thrust)).partition(
+                    vectors=vec, colors=self._arrow_colors(thrust, t)).partition(
                     [thrust.shape[1]] * m))
         if "allocation_scale" in ext:
             self._send(ALLOCATION_SCALE, t, rr.Scalars.columns(

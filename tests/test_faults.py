@@ -1,0 +1,295 @@
+"""Thruster faults (armftc.vehicles.faults): what a faulted thruster delivers, read from
+MuJoCo's own actuator forces and from the 4-DOF model's thrust; the fault-aware allocation
+against brute force; a fault that never begins changes nothing; both loops agree."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+import armftc
+from armftc.engine import effects as E
+from armftc.sim.factory import PlantOptions, make_vehicle_plant
+from armftc.vehicles.faults import ThrusterFault, parse_fault
+
+BLUE = "bluerov2-heavy"
+TAU = np.array([30.0, 10.0, -15.0, 4.0])       # every thruster pushes
+
+
+def _plant(name="mujoco", faults=(), aware=False):
+    return make_vehicle_plant(name, options=PlantOptions(vehicle=BLUE, actuators="thrusters",
+                                                         faults=faults,
+                                                         fault_aware=aware))[0]
+
+
+def _forces(plant, steps):
+    """Per step: the thrust state before it and MuJoCo's actuator forces during it."""
+    acts, forces = [], []
+    for _ in range(steps):
+        acts.append(plant.data.act.copy())
+        plant.step(TAU)
+        forces.append(plant.data.actuator_force.copy())
+    return np.array(acts), np.array(forces)
+
+
+@pytest.mark.parametrize("name", ["mujoco", "mujoco-4dof"])
+def test_a_failed_thruster_delivers_nothing_from_its_onset_in_mujocos_forces(name):
+    healthy = _plant(name)
+    faulted = _plant(name, ["t2=failure@0.2"])
+    _, f0 = _forces(healthy, 400)
+    _, f1 = _forces(faulted, 400)
+    onset = 200                                  # the step from t = 0.2 s
+    np.testing.assert_array_equal(f1[:onset], f0[:onset])   # the same bits until then
+    assert np.all(f1[onset:, 1] == 0.0)
+    assert np.all(np.abs(f0[onset:, 1]) > 1.0)
+    assert np.all(np.abs(f1[onset:, [0, 2, 3]]) > 1.0)      # the others still push
+
+
+@pytest.mark.parametrize("text, law", [
+    ("t3=loss:0.4@0.1-0.3", lambda a: 0.4 * a),
+    ("t3=stuck:12.5@0.1-0.3", lambda a: np.full_like(a, 12.5)),
+    ("t3=bias:-3@0.1-0.3", lambda a: a + -3.0),
+])
+def test_each_fault_kind_is_what_mujoco_applies_and_ends_on_time(text, law):
+    plant = _plant("mujoco", [text])
+    acts, forces = _forces(plant, 400)
+    on = slice(100, 300)
+    np.testing.assert_array_equal(forces[on, 2], law(acts[on, 2]))
+    np.testing.assert_array_equal(forces[:100, 2], acts[:100, 2])    # healthy before
+    np.testing.assert_array_equal(forces[300:, 2], acts[300:, 2])    # and after its end
+    # the other thrusters are healthy throughout
+    np.testing.assert_array_equal(forces[:, [0, 1, 3, 4, 5, 6, 7]],
+                                  acts[:, [0, 1, 3, 4, 5, 6, 7]])
+
+
+def test_the_4dof_model_feels_the_delivered_thrust():
+    """On the simplified plant the fault is the kernel's: the wrench that moves the vehicle
+    is B (g act + b), and the thrust it reports is g act + b."""
+    plant = _plant("simplified", ["t1=failure@0.05", "t6=bias:4@0.0"])
+    for _ in range(100):
+        act, t = plant._fx.act.copy(), plant.t
+        plant.step(TAU)
+        delivered = act.copy()
+        if t >= 0.05:
+            delivered[0] = 0.0
+        delivered[5] += 4.0
+        np.testing.assert_allclose(plant.wrench_achieved, plant.thrusters.wrench(delivered),
+                                   rtol=0, atol=1e-12)
+    assert plant.thrust[0] == 0.0
+    np.testing.assert_array_equal(plant.thrust[5], plant._fx.act[5] + 4.0)
+
+
+# ----------------------------------------------------------------------------- allocation
+class _MinNorm:
+    """The minimum-norm thrust for B u = c within the box, by brute force over which
+    thrusters sit at a bound (the pattern enumeration of tests/test_allocation.py)."""
+
+    def __init__(self, B, lo, hi):
+        n = B.shape[1]
+        self.B, self.lo, self.hi = B, lo, hi
+        pat = np.array(list(itertools.product(range(3), repeat=n)))
+        self.fix = np.where(pat == 0, lo, np.where(pat == 2, hi, 0.0))
+        self.P = np.linalg.pinv(B[None, :, :] * (pat == 1)[:, None, :], rcond=1e-10)
+
+    def __call__(self, c):
+        u = self.fix + np.einsum("pnm,pm->pn", self.P, c - self.fix @ self.B.T)
+        tol = 1e-9 * (1.0 + np.max(np.abs(c)))
+        ok = (np.max(np.abs(u @ self.B.T - c), axis=1) <= tol) \
+            & np.all(u >= self.lo - 1e-9, axis=1) & np.all(u <= self.hi + 1e-9, axis=1)
+        assert np.any(ok)
+        cand = u[ok]
+        return cand[np.argmin(np.sum(cand * cand, axis=1))]
+
+
+def _command(plant, tau, t=1.0):
+    th = plant._fx.th
+    E.thrusters_faults(th, t)
+    ctrl, wd = np.zeros(plant.thrusters.n), np.zeros(6)
+    s = E.thrusters_command(th, np.asarray(tau, dtype=float), np.zeros(3), 0.0, 0.0, wd, ctrl)
+    return ctrl, s
+
+
+@pytest.mark.parametrize("dead", [0, 2])
+def test_the_aware_allocation_is_the_healthy_thrusters_minimum_norm(dead):
+    """Every wrench the healthy thrusters can make is made exactly, with their minimum-norm
+    thrust, and the failed thruster gets no command; beyond them, the largest achievable
+    scale along the command (linprog over the healthy thrusters)."""
+    linprog = pytest.importorskip("scipy.optimize").linprog
+    name = f"t{dead + 1}"
+    plant = _plant("simplified", [f"{name}=failure@0.5"], aware=True)
+    th = plant.thrusters
+    alive = [i for i in range(th.n) if i != dead]
+    B = th.allocation.B[:, alive]
+    lo, hi = th.lo[alive], th.hi[alive]
+    brute = _MinNorm(B, lo, hi)
+    rng = np.random.default_rng(3)
+    for _ in range(40):
+        c = B @ rng.uniform(lo, hi)
+        ctrl, s = _command(plant, c)
+        assert ctrl[dead] == 0.0 and s == 1.0
+        np.testing.assert_allclose(B @ ctrl[alive], c, atol=1e-9 * (1 + np.abs(c).max()))
+        np.testing.assert_allclose(ctrl[alive], brute(c), atol=1e-7)
+    for _ in range(20):
+        w = rng.normal(size=4) * 300.0
+        ctrl, s = _command(plant, w)
+        res = linprog(np.r_[np.zeros(len(alive)), -1.0], A_eq=np.column_stack([B, -w]),
+                      b_eq=np.zeros(4), bounds=list(zip(lo, hi)) + [(0, None)])
+        assert ctrl[dead] == 0.0
+        assert s == pytest.approx(res.x[-1], rel=1e-7)
+        np.testing.assert_allclose(B @ ctrl[alive], s * w, atol=1e-8 * np.abs(w).max())
+
+
+def test_the_unaware_allocation_keeps_commanding_the_failed_thruster():
+    aware = _plant("simplified", ["t1=failure@0.5"], aware=True)
+    unaware = _plant("simplified", ["t1=failure@0.5"])
+    healthy = _plant("simplified")
+    tau = np.array([20.0, 5.0, 0.0, 2.0])
+    u_h, _ = _command(healthy, tau)
+    u_u, _ = _command(unaware, tau)
+    u_a, _ = _command(aware, tau)
+    np.testing.assert_array_equal(u_u, u_h)
+    assert abs(u_h[0]) > 1.0 and u_a[0] == 0.0
+    before, _ = _command(aware, tau, t=0.1)       # healthy again before the onset
+    np.testing.assert_array_equal(before, u_h)
+
+
+def test_stuck_and_biased_thrusters_are_compensated_by_the_aware_allocation():
+    """u delivers diag(g) u + b: the aware allocation reaches w with the offsets counted."""
+    plant = _plant("simplified", ["t2=stuck:15@0", "t5=bias:-6@0"], aware=True)
+    th = plant.thrusters
+    tau = np.array([10.0, -5.0, 8.0, 1.0])
+    ctrl, s = _command(plant, tau)
+    delivered = ctrl.copy()
+    delivered[1] = 15.0
+    delivered[4] += -6.0
+    assert s == 1.0 and ctrl[1] == 0.0
+    np.testing.assert_allclose(th.allocation.B @ delivered, tau, atol=1e-9)
+
+
+# ----------------------------------------------------------------------------- runs
+@pytest.mark.parametrize("name", ["mujoco", "simplified"])
+@pytest.mark.parametrize("aware", [False, True])
+def test_a_fault_after_the_end_changes_nothing_and_both_loops_agree(name, aware):
+    def run(faults, engine="auto"):
+        plant = _plant(name, faults, aware)
+        return armftc.simulate(plant, armftc.make_controller("armftc", plant.params),
+                               armftc.Helix(), 1.0,
+                               run=armftc.RunOptions(decimation=7, engine=engine))
+    base = run(())
+    late = run(["t1=failure@1.5", "t7=stuck:20@1.2"])
+    for f in ("eta", "tau_cmd", "tau_applied", "nu"):
+        np.testing.assert_array_equal(getattr(late, f), getattr(base, f))
+    for k in base.extras:
+        np.testing.assert_array_equal(late.extras[k], base.extras[k], err_msg=k)
+    faults = ["t1=failure@0.3", "t6=stuck:10@0.2-0.7", "t3=loss:0.4@0.1"]
+    a, b = run(faults), run(faults, "python")
+    for f in ("eta", "tau_cmd", "tau_applied", "nu"):
+        np.testing.assert_array_equal(getattr(a, f), getattr(b, f))
+    for k in a.extras:
+        np.testing.assert_array_equal(a.extras[k], b.extras[k], err_msg=k)
+    thrust = a.extras["thrust"]
+    assert np.all(thrust[a.t >= 0.3, 0] == 0.0) and np.any(thrust[a.t < 0.3, 0] != 0.0)
+    assert np.all(thrust[(a.t >= 0.2) & (a.t < 0.7), 5] == 10.0)
+    assert not np.array_equal(a.eta, base.eta)
+
+
+def test_set_faults_again_restores_the_healthy_model():
+    plant = _plant("mujoco", ["t4=bias:5@0"])
+    plant.set_faults(())
+    healthy = _plant("mujoco")
+    np.testing.assert_array_equal(plant.model.actuator_biastype, healthy.model.actuator_biastype)
+    np.testing.assert_array_equal(plant.model.actuator_gainprm, healthy.model.actuator_gainprm)
+    _, f1 = _forces(plant, 50)
+    _, f0 = _forces(healthy, 50)
+    np.testing.assert_array_equal(f1, f0)
+
+
+# ----------------------------------------------------------------------------- bad input
+@pytest.mark.parametrize("text, match", [
+    ("t1=failure", "expected NAME=KIND"),
+    ("t1=melt@3", "unknown kind 'melt'"),
+    ("t1=loss:1.5@3", r"in \[0, 1\]"),
+    ("t1=loss@3", "needs a value"),
+    ("t1=failure:2@3", "takes no value"),
+    ("t1=bias:2@5-4", "must come after"),
+])
+def test_bad_fault_texts_are_value_errors(text, match):
+    with pytest.raises(ValueError, match=match):
+        parse_fault(text)
+
+
+def test_bad_faults_on_a_plant_are_value_errors():
+    with pytest.raises(ValueError, match="no thruster 't9'"):
+        _plant("mujoco", ["t9=failure@1"])
+    with pytest.raises(ValueError, match="two faults"):
+        _plant("mujoco", ["t1=failure@1", "t1=bias:2@3"])
+    with pytest.raises(ValueError, match="within the thruster's limits"):
+        _plant("mujoco", ["t1=stuck:60@1"])
+    with pytest.raises(ValueError, match="need actuators 'thrusters'"):
+        PlantOptions(vehicle=BLUE, faults=("t1=failure@1",))
+    with pytest.raises(ValueError, match="span only"):   # three horizontal thrusters gone
+        _plant("simplified", ["t1=failure@1", "t2=failure@1", "t3=loss:0@2"], aware=True)
+    assert str(parse_fault("t3=loss:0.5@10-30")) == "t3=loss:0.5@10-30"
+    assert [parse_fault(t).describe() for t in ("t5=failure@20", "t3=loss:0.5@10-30",
+                                                "t1=stuck:12@0", "t2=bias:-3@1")] == [
+        "t5 failed from 20 s", "t3 at 50 % effectiveness from 10 s to 30 s",
+        "t1 stuck at 12 N from 0 s", "t2 biased by -3 N from 1 s"]
+    assert parse_fault("t1=stuck:-2e1@1e-3") == ThrusterFault("t1", "stuck", -20.0, 1e-3)
+
+
+def test_helix_cli_rejects_a_bad_fault_with_one_line(tmp_path, capsys):
+    from armftc.apps.cli import run_main
+    from armftc.apps.helix import main
+    out = tmp_path / "run.rrd"
+    for fault in ("t9=failure@1", "t1=loss:2@1", "t1=failure"):
+        rc = run_main(main, ["--vehicle", BLUE, "--actuators", "thrusters", "--no-render",
+                             "--duration", "0.1", "--thruster-fault", fault,
+                             "--save", str(out)])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert rc == 2 and len(err) == 1 and "thruster fault" in err[0], (fault, err)
+        assert not out.exists()
+
+
+def test_campaign_faults_are_each_runs_and_the_same_on_one_or_two_threads():
+    """Faults and the aware allocation as grid factors: each campaign row is its single
+    run's, bit for bit, on one thread and on two; the faults change the flight, and so
+    does the allocation's knowing them."""
+    import json
+
+    from armftc.campaign.run import build_run, run_chunk
+    from armftc.campaign.spec import CampaignSpec
+    spec = CampaignSpec(name="t", draws=2, duration=1.0,
+                        grid={"vehicle": [BLUE], "actuators": ["thrusters"],
+                              "plant": ["mujoco"], "controller": ["armftc"],
+                              "disturbance": ["none"],
+                              "thruster_faults": [[], ["t1=failure@0.3", "t6=bias:5@0.5"]],
+                              "fault_aware": [False, True]},
+                        uncertainty={"mass": {"relative": 0.1}})
+    runs = list(range(spec.n_runs))
+    one, two = run_chunk(spec, runs, threads=1), run_chunk(spec, runs, threads=2)
+    assert [r["metrics_json"] for r in one] == [r["metrics_json"] for r in two]
+    errors = []
+    for i, row in enumerate(one):
+        s = build_run(spec, i)
+        assert s.plant.faults == tuple(parse_fault(f) for f in
+                                       spec.point_factors(row["point"])["thruster_faults"])
+        r = armftc.simulate(s.plant, s.controller, s.reference, spec.duration,
+                            disturbance=s.disturbance, eta0=s.eta0)
+        m = json.loads(row["metrics_json"])
+        assert m["rms_error"] == r.metrics["rms_error"]
+        errors.append(m["rms_error"])
+    # points: (no faults, unaware), (none, aware), (faults, unaware), (faults, aware)
+    assert errors[0] == errors[2]          # an aware allocation without faults: the same
+    assert errors[4] != errors[0] and errors[6] != errors[4]
+
+
+def test_bad_fault_factors_are_one_line_errors():
+    from armftc.campaign.spec import CampaignSpec
+    for grid, match in (({"thruster_faults": [["t1=melt@1"]]}, "unknown kind"),
+                        ({"thruster_faults": ["t1=failure@1"]}, "expected lists of faults"),
+                        ({"fault_aware": ["yes"]}, "expected true or false")):
+        with pytest.raises(ValueError, match=match):
+            CampaignSpec(name="t", draws=1, duration=1.0,
+                         grid={"vehicle": [BLUE], "actuators": ["thrusters"], **grid})
