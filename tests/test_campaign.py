@@ -281,6 +281,13 @@ def test_wilson_interval_known_values(k, n, lo, hi):
     assert a == pytest.approx(lo, abs=1e-4) and b == pytest.approx(hi, abs=1e-4)
 
 
+def test_wilson_interval_is_exactly_closed_at_the_ends():
+    """None tracked: the interval starts at 0 exactly (so 0 % lies in it: the tuning's
+    horizon check read 0/200 -> 0/200 as leaving its interval when it began at 1e-17)."""
+    for n in (1, 7, 50, 200, 1000):
+        assert wilson_interval(0, n)[0] == 0.0 and wilson_interval(n, n)[1] == 1.0
+
+
 def test_summary_counts_outcomes_per_plant_and_controller(tmp_path, failing_controllers):
     f = failing_controllers
     spec = CampaignSpec.from_dict({"draws": 2, "duration": 0.3, "grid": {
