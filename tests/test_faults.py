@@ -293,3 +293,70 @@ def test_bad_fault_factors_are_one_line_errors():
         with pytest.raises(ValueError, match=match):
             CampaignSpec(name="t", draws=1, duration=1.0,
                          grid={"vehicle": [BLUE], "actuators": ["thrusters"], **grid})
+
+
+# ----------------------------------------------------------------------------- random faults
+RANDOM = {"thrusters": ["t1", "t2", "t3", "t4"], "start": [0.2, 0.8], "probability": 0.6}
+
+
+def _random_spec(**fault):
+    from armftc.campaign.spec import CampaignSpec
+    return CampaignSpec(name="t", draws=6, duration=1.0, seed=11,
+                        grid={"vehicle": [BLUE], "actuators": ["thrusters"],
+                              "plant": ["simplified"], "controller": ["known"],
+                              "disturbance": ["none"], "fault_aware": [False, True]},
+                        uncertainty={"mass": {"relative": 0.1},
+                                     "thruster_fault": {**RANDOM, **fault}})
+
+
+def test_random_faults_are_drawn_per_vehicle_replay_exactly_and_on_two_threads():
+    """A drawn fault: which thruster, when, whether at all, per vehicle from its own stream
+    (the parameters' draws do not move); each campaign row replays as its single run, the
+    same on one thread and two; the drawn thruster delivers nothing from its drawn onset."""
+    import json
+
+    from armftc.campaign.run import build_run, run_chunk
+    from armftc.campaign.spec import CampaignSpec
+    spec = _random_spec()
+    runs = list(range(spec.n_runs))
+    one, two = run_chunk(spec, runs, threads=1), run_chunk(spec, runs, threads=2)
+    assert [r["metrics_json"] for r in one] == [r["metrics_json"] for r in two]
+    plain = CampaignSpec(name="t", draws=6, duration=1.0, seed=11,
+                         grid=spec.grid, uncertainty={"mass": {"relative": 0.1}})
+    picked, none = set(), 0
+    for i, row in enumerate(one):
+        s = build_run(spec, i)
+        assert s.drawn.params == build_run(plain, i, plant=False).drawn.params
+        k, t0 = row["drawn_fault_thruster"], row["drawn_fault_start"]
+        if k < 0:
+            none += 1
+            assert s.drawn.fault is None and np.isnan(t0) and s.plant.faults == ()
+        else:
+            assert 0.2 <= t0 <= 0.8 and s.drawn.fault.start == t0
+            assert s.plant.faults == (s.drawn.fault,)
+            assert s.drawn.fault.thruster == RANDOM["thrusters"][int(k)]
+            picked.add(int(k))
+        r = armftc.simulate(s.plant, s.controller, s.reference, spec.duration,
+                            disturbance=s.disturbance, eta0=s.eta0)
+        assert json.loads(row["metrics_json"])["rms_error"] == r.metrics["rms_error"]
+        if k >= 0:
+            dead = int(k)
+            assert np.all(r.extras["thrust"][r.t >= t0, dead] == 0.0)
+            if s.plant.fault_aware:
+                assert np.all(r.extras["thrust_setpoint"][r.t >= t0 + 1e-3, dead] == 0.0)
+        # the same vehicle (draw) meets the same fault with either allocation
+        other = build_run(spec, (i + spec.draws) % spec.n_runs, plant=False)
+        assert other.drawn.fault == s.drawn.fault
+    assert 0 < none < len(one) and len(picked) > 1
+
+
+@pytest.mark.parametrize("fault, match", [
+    ({"thrusters": ["t9"]}, "no thruster 't9'"),
+    ({"kind": "melt"}, "unknown kind"),
+    ({"start": [5.0, 1.0]}, "start"),
+    ({"probability": 1.5}, "probability"),
+    ({"colour": "red"}, "unknown key 'colour'"),
+])
+def test_bad_random_faults_are_one_line_errors(fault, match):
+    with pytest.raises(ValueError, match=match):
+        _random_spec(**fault)

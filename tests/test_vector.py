@@ -358,13 +358,13 @@ def test_a_bundle_of_another_make_is_refused():
         b = engine._bundles[0]
         tabs = packed.tables(1)
         bad = b._replace(out=b.out._replace(buf=np.zeros(96, dtype=np.float32)))
-        with pytest.raises(ValueError, match="array 59 is float32 1-D, expected float64"):
+        with pytest.raises(ValueError, match="array 62 is float32 1-D, expected float64"):
             packed.pack(bad, tabs, 0)
         bad = b._replace(out=b.out._replace(acc=np.zeros(54)[::2]))
-        with pytest.raises(ValueError, match="array 58 is not contiguous"):
+        with pytest.raises(ValueError, match="array 61 is not contiguous"):
             packed.pack(bad, tabs, 0)
         bad = b._replace(out=b.out._replace(row0=0.5))
-        with pytest.raises(ValueError, match="15 integers and 6 floats, expected 60, 16 and 5"):
+        with pytest.raises(ValueError, match="15 integers and 6 floats, expected 63, 16 and 5"):
             packed.pack(bad, tabs, 0)
     finally:
         engine.close()

@@ -104,6 +104,17 @@ def build_parser() -> argparse.ArgumentParser:
                         help="noise on what the controller sees: 'default' (USBL/DVL/compass "
                              "figures, docs/model.md), a scale of them, or NAME=SIGMA items "
                              "(x, y, z, psi, u, v, w, r; bias_NAME=VALUE); seeded by --seed")
+    parser.add_argument("--sensor-rate", default=None, metavar="CHANNEL=HZ,...",
+                        help="update rates of what the controller sees, held between "
+                             "updates: position, depth, heading, velocity, yaw_rate (e.g. "
+                             "position=1,velocity=5); each period a whole number of control "
+                             "periods (default: every control step)")
+    parser.add_argument("--sensor-latency", default=None, metavar="CHANNEL=S,...",
+                        help="latencies of the same channels in s, whole control periods "
+                             "(e.g. position=0.5)")
+    parser.add_argument("--command-latency", type=nonnegative_int, default=0, metavar="K",
+                        help="control periods between a command and the actuators "
+                             "(default 0)")
     parser.add_argument("--controller", default="armftc",
                         help="armftc | known | rise | module:Class | file.py:Class "
                              "(default: armftc)")
@@ -199,7 +210,7 @@ def _main(argv: list[str] | None) -> int:
     from armftc.controllers import make_controller
     from armftc.sim.runner import controller_telemetry
 
-    from armftc.model.environment import parse_current, parse_sensor_noise
+    from armftc.model.environment import navigation, parse_current
     from armftc.sim.factory import PlantOptions, make_vehicle_plant
 
     vp = preset(args.vehicle)
@@ -218,8 +229,7 @@ def _main(argv: list[str] | None) -> int:
         current=None if args.current is None else parse_current(args.current),
         current_tau=cur_tau, current_sigma=cur_sigma, seed=args.seed,
         faults=tuple(args.thruster_fault), fault_aware=args.fault_aware)
-    noise = None if args.sensor_noise is None else \
-        parse_sensor_noise(args.sensor_noise).with_seed(args.seed)
+    noise = _sensors(args)
     # One vehicle, for the plant, the recording's hull and the frames.
     plant, vehicle = make_vehicle_plant(args.plant, params, dt=args.dt, options=options)
     controller = make_controller(args.controller, params,
@@ -234,6 +244,7 @@ def _main(argv: list[str] | None) -> int:
         eta0 = eta0 + np.random.default_rng(args.seed).normal(0.0, args.initial_noise, 4)
     control_dt = args.dt if args.control_dt is None else args.control_dt
     armftc.sim.runner.control_steps(control_dt, args.dt)  # validate before opening a recording
+    navigation(noise, control_dt, args.command_latency)
     # a controller's telemetry exists once it is reset (the run resets it again)
     controller.reset()
     telemetry = controller_telemetry(controller)
@@ -338,8 +349,19 @@ def _fly(args, run, target, outputs, rec) -> int:
         effects.append("current " + ",".join(f"{v:g}" for v in options.current) + " m/s"
                        + ("" if cur_tau is None else f" (Gauss-Markov {cur_tau:g} s, "
                                                      f"{cur_sigma:g} m/s)"))
+    from armftc.model.environment import NAV_CHANNELS
     if noise is not None:
-        effects.append("sensor noise")
+        effects.append("sensor noise" if any(noise.sigma) or any(noise.bias) else
+                       "noiseless sensors")
+        if noise.timed:
+            effects.append("navigation " + ", ".join(
+                f"{c} {'every step' if r is None else f'{r:g} Hz'}"
+                + (f" {lat:g} s late" if lat else "")
+                for c, r, lat in zip(NAV_CHANNELS, noise.rate, noise.latency)
+                if r is not None or lat))
+    if args.command_latency:
+        k = args.command_latency
+        effects.append(f"commands {k} control period{'s' if k > 1 else ''} late")
     faults = _faults_text(options)
     if faults:
         effects.append(faults)
@@ -354,7 +376,8 @@ def _fly(args, run, target, outputs, rec) -> int:
                                  eta0=run.eta0, observers=observers, recording=rec,
                                  run=armftc.RunOptions(control_dt=run.control_dt,
                                                        decimation=args.decimation,
-                                                       window=WINDOW_ROWS))
+                                                       window=WINDOW_ROWS,
+                                                       command_latency=args.command_latency))
     except armftc.SimulationDivergedError as exc:
         diverged = exc
     except OSError as exc:        # the recording's writer failed (a full disk): name the file
@@ -403,6 +426,25 @@ def _fly(args, run, target, outputs, rec) -> int:
         print(f"video written to {args.video}")
     _print_replay(args)
     return 0
+
+
+def _sensors(args):
+    """The SensorNoise of --sensor-noise, --sensor-rate and --sensor-latency (None: the
+    controller sees the true state at every step)."""
+    import dataclasses
+
+    from armftc.model.environment import SensorNoise, parse_channels, parse_sensor_noise
+    noise = None if args.sensor_noise is None else \
+        parse_sensor_noise(args.sensor_noise).with_seed(args.seed)
+    timing = {}
+    if args.sensor_rate is not None:
+        timing["rate"] = parse_channels(args.sensor_rate, "--sensor-rate")
+    if args.sensor_latency is not None:
+        timing["latency"] = parse_channels(args.sensor_latency, "--sensor-latency")
+    if timing:   # the navigation's timing, on the noise given (or none)
+        noise = dataclasses.replace(
+            SensorNoise(sigma=(0.0,) * 8) if noise is None else noise, **timing)
+    return noise
 
 
 def _faults_text(options) -> str:

@@ -65,8 +65,11 @@ def build_run(spec: CampaignSpec, index: int, *, plant: bool = True) -> RunSetup
     else:
         from armftc.sim.factory import make_vehicle_plant
         # the vehicle also for the simplified plant: the recording and the frames draw it
+        opts = spec.plant_options(f)
         plant, vehicle = make_vehicle_plant(plant_name, drawn.params, dt=spec.dt,
-                                            options=spec.plant_options(f))
+                                            options=opts)
+        if drawn.fault is not None:              # the drawn fault on top of the factors'
+            plant.set_faults(opts.faults + (drawn.fault,), aware=opts.fault_aware)
     controller = spec.controller(f, nominal)   # designed on the nominal vehicle, its gains
     disturbance = make_disturbance(f.get("disturbance", "paper"))
     if isinstance(disturbance, PaperDisturbance) and drawn.disturbance_scale != 1.0:
@@ -186,7 +189,8 @@ def run_many(jobs, *, threads: int = 1, timing: dict | None = None) -> list[list
     for (plant, options, duration, dt, run_options), items in groups.items():
         b0 = time.perf_counter()
         batch = simulate_batch(
-            plant, [BatchRun(c, s.reference, s.disturbance, s.drawn.params, s.eta0)
+            plant, [BatchRun(c, s.reference, s.disturbance, s.drawn.params, s.eta0,
+                             faults=() if s.drawn.fault is None else (s.drawn.fault,))
                     for c, (*_, s, _) in zip(_shared_vector_controllers(items), items)],
             duration, dt=dt, threads=threads, options=options, run=run_options)
         if timing is not None:

@@ -148,10 +148,24 @@ class CampaignSpec:
         # parse (and so validate) the tables now, before any run starts
         self.parsed_uncertainty()
         self.thresholds()
+        fault = self.parsed_uncertainty().fault
+        names: dict = {}
         for point in range(self.n_points):
             factors = self.point_factors(point)
             nominal = self.nominal(factors)
             self.controller(factors, nominal)
+            opts = self.plant_options(factors)
+            if fault is not None:                 # a drawn fault needs those thrusters
+                if opts.actuators != "thrusters":
+                    raise ValueError("campaign spec: uncertainty.thruster_fault needs "
+                                     "actuators 'thrusters' at every grid point")
+                if opts.vehicle not in names:
+                    names[opts.vehicle] = opts.thrusters(None).names
+                unknown = [n for n in fault.thrusters if n not in names[opts.vehicle]]
+                if unknown:
+                    raise ValueError(f"campaign spec: uncertainty.thruster_fault: no thruster "
+                                     f"{unknown[0]!r} on {opts.vehicle}; its thrusters are "
+                                     f"{', '.join(names[opts.vehicle])}")
 
     # ------------------------------------------------------------------ construction
     @classmethod

@@ -42,6 +42,15 @@ Signs and conventions:
 * ``initial_pose``: ``Draw.values`` holds the offsets (the nominal pose belongs to the
   reference, not to the vehicle); every other entry holds the drawn value itself.
 
+A random **thruster fault** (``[uncertainty.thruster_fault]``, vehicles with thrusters only):
+with probability ``probability`` (default 1) one of ``thrusters`` (names of the MJCF's
+actuators, drawn uniformly) takes the fault ``kind`` (``"failure"`` by default, or
+``"loss:V"``, ``"stuck:V"``, ``"bias:V"`` as in :mod:`armftc.vehicles.faults`) at a time
+drawn uniformly in ``start = [t0, t1]`` s, for ``duration`` s (default: to the end). Its
+columns are ``fault_thruster`` (the index in ``thrusters``, -1 for none) and ``fault_start``
+(s, NaN for none); ``Draw.fault`` is the :class:`~armftc.vehicles.faults.ThrusterFault`.
+``scaled(level)`` leaves it as it is.
+
 Random stream: ``Uncertainty.draw`` takes exactly one integer from the caller's generator per
 draw, whatever the table, and gives each quantity its own generator,
 ``SeedSequence(that integer, spawn_key=<bytes of the quantity's name>)``. So a draw is a
@@ -63,7 +72,7 @@ import numpy as np
 
 from armftc.model.params import AUVParams
 
-__all__ = ["QUANTITIES", "DISTRIBUTIONS", "QuantitySpec", "Uncertainty", "Draw"]
+__all__ = ["QUANTITIES", "DISTRIBUTIONS", "QuantitySpec", "FaultSpec", "Uncertainty", "Draw"]
 
 #: name -> (kind, number of axes), in the canonical order. "relative": factor 1 + x (give the
 #: half-width with the key "relative", a fraction, < 1); "absolute": nominal + x ("absolute",
@@ -184,6 +193,82 @@ class QuantitySpec:
                             self.distribution, sigma)
 
 
+@dataclasses.dataclass(frozen=True)
+class FaultSpec:
+    """The random thruster fault of ``[uncertainty.thruster_fault]`` (module docstring)."""
+
+    thrusters: tuple[str, ...]
+    start: tuple[float, float]
+    kind: str = "failure"
+    duration: float | None = None
+    probability: float = 1.0
+
+    def __post_init__(self) -> None:
+        from armftc.vehicles.faults import parse_fault
+        where = "uncertainty.thruster_fault"
+        th = self.thrusters
+        if not (isinstance(th, (list, tuple)) and th and all(isinstance(n, str) and n
+                                                             for n in th)):
+            raise ValueError(f"{where}: thrusters: expected a list of thruster names, got "
+                             f"{th!r}")
+        if len(set(th)) != len(th):
+            raise ValueError(f"{where}: thrusters: a name is given twice in {list(th)}")
+        object.__setattr__(self, "thrusters", tuple(th))
+        st = self.start
+        if not (isinstance(st, (list, tuple)) and len(st) == 2 and all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                for v in st) and 0 <= st[0] <= st[1]):
+            raise ValueError(f"{where}: start: expected [t0, t1] s with 0 <= t0 <= t1, got "
+                             f"{st!r}")
+        object.__setattr__(self, "start", (float(st[0]), float(st[1])))
+        d = self.duration
+        if d is not None and not (isinstance(d, (int, float)) and not isinstance(d, bool)
+                                  and math.isfinite(d) and d > 0):
+            raise ValueError(f"{where}: duration: expected seconds > 0, got {d!r}")
+        pr = self.probability
+        if isinstance(pr, bool) or not isinstance(pr, (int, float)) or not 0 <= pr <= 1:
+            raise ValueError(f"{where}: probability: expected a number in [0, 1], got {pr!r}")
+        try:
+            parse_fault(f"{th[0]}={self.kind}@0")        # the kind and its value
+        except ValueError as exc:
+            raise ValueError(f"{where}: kind {self.kind!r}: {exc}") from None
+
+    @classmethod
+    def from_table(cls, table) -> "FaultSpec":
+        where = "uncertainty.thruster_fault"
+        if not isinstance(table, Mapping):
+            raise ValueError(f"{where}: expected a table (thrusters, start, kind, duration, "
+                             f"probability), got {table!r}")
+        keys = ("thrusters", "start", "kind", "duration", "probability")
+        extra = [k for k in table if k not in keys]
+        if extra:
+            raise ValueError(f"{where}: unknown key {extra[0]!r}; expected {', '.join(keys)}")
+        for k in ("thrusters", "start"):
+            if k not in table:
+                raise ValueError(f"{where}: missing '{k}'")
+        return cls(**{k: table[k] for k in keys if k in table})
+
+    def to_table(self) -> dict:
+        out = {"thrusters": list(self.thrusters), "start": list(self.start), "kind": self.kind,
+               "probability": self.probability}
+        if self.duration is not None:
+            out["duration"] = self.duration
+        return out
+
+    def draw(self, rng: np.random.Generator):
+        """(the ThrusterFault or None, its column values), from ``rng`` alone."""
+        from armftc.vehicles.faults import parse_fault
+        u, pick, when = rng.random(), int(rng.integers(len(self.thrusters))), \
+            float(rng.uniform(self.start[0], self.start[1]))
+        if not u < self.probability:
+            return None, {"fault_thruster": -1.0, "fault_start": math.nan}
+        name = self.thrusters[pick]
+        f = parse_fault(f"{name}={self.kind}@0")
+        f = dataclasses.replace(f, start=when, end=math.inf if self.duration is None
+                                else when + self.duration)
+        return f, {"fault_thruster": float(pick), "fault_start": when}
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class Draw:
     """One run's draw: the plant's parameters and the run's other uncertain inputs.
@@ -199,6 +284,7 @@ class Draw:
     disturbance_scale: float
     eta0_offset: np.ndarray
     values: dict[str, float]
+    fault: object = None      # a ThrusterFault (armftc.vehicles.faults) or None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -206,6 +292,7 @@ class Uncertainty:
     """The uncertain quantities of a campaign; ``Uncertainty()`` is the nominal vehicle."""
 
     quantities: tuple[QuantitySpec, ...] = ()
+    fault: FaultSpec | None = None
 
     def __post_init__(self) -> None:
         names = [q.name for q in self.quantities]
@@ -233,7 +320,11 @@ class Uncertainty:
         if not isinstance(table, Mapping):
             raise ValueError(f"uncertainty: expected a table of quantities, got {table!r}")
         specs = []
+        fault = None
         for name, entry in table.items():
+            if name == "thruster_fault":
+                fault = FaultSpec.from_table(entry)
+                continue
             if name not in QUANTITIES:
                 raise ValueError(f"unknown uncertain quantity {name!r}; expected one of "
                                  f"{', '.join(QUANTITIES)}")
@@ -261,7 +352,7 @@ class Uncertainty:
                     raise ValueError(f"{where}: sigma must be > 0, got {sigma!r}")
             specs.append(QuantitySpec(name, entry[kind], entry.get("distribution", "uniform"),
                                       sigma))
-        return cls(tuple(specs))
+        return cls(tuple(specs), fault)
 
     def to_table(self) -> dict:
         """The table that ``from_table`` reads back into this object."""
@@ -272,12 +363,15 @@ class Uncertainty:
             if q.sigma is not None:
                 entry["sigma"] = one(q.sigma)
             out[q.name] = entry
+        if self.fault is not None:
+            out["thruster_fault"] = self.fault.to_table()
         return out
 
     @property
     def columns(self) -> tuple[str, ...]:
-        """Keys of ``Draw.values``, in the canonical order."""
-        return tuple(c for q in self.quantities for c in q.columns)
+        """Keys of ``Draw.values``, in the canonical order (the fault's last)."""
+        return tuple(c for q in self.quantities for c in q.columns) + (
+            ("fault_thruster", "fault_start") if self.fault is not None else ())
 
     def scaled(self, level: float) -> Uncertainty:
         """Every half-width and sigma times ``level`` >= 0 (0: the nominal; 2: twice the
@@ -285,7 +379,7 @@ class Uncertainty:
         if isinstance(level, bool) or not isinstance(level, (int, float)) \
                 or not math.isfinite(level) or level < 0:
             raise ValueError(f"uncertainty level must be a finite number >= 0, got {level!r}")
-        return Uncertainty(tuple(q.scaled(float(level)) for q in self.quantities))
+        return Uncertainty(tuple(q.scaled(float(level)) for q in self.quantities), self.fault)
 
     def check(self, nominal: AUVParams) -> None:
         """Raise ValueError if some draw around ``nominal`` could be no valid vehicle: the
@@ -353,4 +447,9 @@ class Uncertainty:
                                    + (buoyancy_x or 0.0))
         params = dataclasses.replace(nominal, **changes) if changes else nominal
         offset.setflags(write=False)
-        return Draw(params, scale, offset, values)
+        fault = None
+        if self.fault is not None:
+            fault, cols = self.fault.draw(np.random.default_rng(
+                np.random.SeedSequence(root, spawn_key=tuple(b"thruster_fault"))))
+            values.update(cols)
+        return Draw(params, scale, offset, values, fault)

@@ -28,7 +28,9 @@ from armftc.engine.layout import (AUX_SCALE, AUX_SIZE, CUR_MEAN, CUR_NEXT,  # no
                                   CUR_SIGMA, CUR_SIZE, CUR_TAU, CUR_V, CUR_VDOT, SN_SIZE,
                                   TP_KD, TP_KP, TP_N, TP_ROWS, TP_SIZE, TP_TAU,
                                   TP_FAULTS, TP_AWARE, TP_MASK, FT_GAIN, FT_OFFSET, FT_T0,
-                                  FT_T1, FT_GAIN0, FT_G, FT_B, FT_THRUST, FT_SIZE)
+                                  FT_T1, FT_GAIN0, FT_G, FT_B, FT_THRUST, FT_SIZE,
+                                  NAV_CMD, NAV_ENTRIES, NAV_H, NAV_LATENCY, NAV_ON,
+                                  NAV_PERIOD, NAV_SIZE)
 
 
 def seed_state(seed: int) -> np.ndarray:
@@ -122,6 +124,60 @@ def sense(sn, rng, eta, eta_dot, nu4, s_eta, s_eta_dot, s_nu4):
     s_eta_dot[1] = eta_dot[1] + (s * du + c * dv)
     s_eta_dot[2] = eta_dot[2] + (s_nu4[2] - nu4[2])
     s_eta_dot[3] = eta_dot[3] + (s_nu4[3] - nu4[3])
+
+
+_NAV_ENTRIES = np.array(NAV_ENTRIES, dtype=np.int64)
+
+
+@_jit
+def navigate(nav, hist, k, s_eta, s_eta_dot, s_nu4):
+    """What the controller receives at control step k when its channels come at their own
+    rates and late (docs/model.md section 12): the measurement of step k (``s_*``, after
+    :func:`sense`) joins the history, then each channel holds the measurement taken at the
+    last of its update instants (multiples of its period P) that has arrived, j = P floor((k
+    - L) / P) for a latency of L steps (the start's measurement, j = 0, until the first
+    arrives). With every P = 1 and L = 0 it is the measurement of step k."""
+    if nav[NAV_ON] == 0.0:
+        return
+    h = int(nav[NAV_H])
+    row = hist[k % h]
+    for i in range(4):
+        row[i] = s_eta[i]
+        row[4 + i] = s_eta_dot[i]
+        row[8 + i] = s_nu4[i]
+    for c in range(5):
+        period = int(nav[NAV_PERIOD + c])
+        j = k - int(nav[NAV_LATENCY + c])
+        j = (j // period) * period if j >= 0 else 0
+        src = hist[j % h]
+        for e in range(6):
+            m = _NAV_ENTRIES[c, e]
+            if m < 0:
+                break
+            if m < 4:
+                s_eta[m] = src[m]
+            elif m < 8:
+                s_eta_dot[m - 4] = src[m]
+            else:
+                s_nu4[m - 8] = src[m]
+
+
+@_jit
+def delay_command(nav, cmdq, k, tau, out):
+    """out (4,): the command that reaches the actuators at control step k, the controller's
+    command of step k - K for a command latency of K steps (zero before the first arrives);
+    ``tau`` (step k's) joins the queue ``cmdq`` (K + 1, 4)."""
+    n = cmdq.shape[0]
+    K = int(nav[NAV_CMD])
+    for i in range(4):
+        cmdq[k % n, i] = tau[i]
+    if k < K:
+        for i in range(4):
+            out[i] = 0.0
+        return
+    src = cmdq[(k - K) % n]
+    for i in range(4):
+        out[i] = src[i]
 
 
 # ----------------------------------------------------------------------------- thrusters
@@ -243,7 +299,8 @@ def thrusters_lag(tp, ctrl, lo, hi, act, dt):
 
 __all__ = ["seed_state", "rng_next32", "rng_uniform", "rng_normal", "current_begin_step",
            "current_end_step", "sense", "thrusters_command", "thrusters_wrench",
-           "thrusters_lag", "thrusters_faults", "thrusters_delivered"]
+           "thrusters_lag", "thrusters_faults", "thrusters_delivered", "navigate",
+           "delay_command"]
 
 
 # ----------------------------------------------------------------------------- plant steps

@@ -81,9 +81,12 @@ PlantArgs = namedtuple("PlantArgs", "kind simplified mujoco fx tau_max")
 #: a compiled law's constants and state, the state indices kept in each row (telemetry),
 #: where the sliding variable s (4,) starts in the state (-1: none)
 LawArgs = namedtuple("LawArgs", "params state tel_idx s_lo")
-#: the reference and the disturbance (kind, parameters), and sensor noise on what the law
-#: sees (on, sigma and bias, generator state)
-Signals = namedtuple("Signals", "ref_kind ref_p dist_kind dist_p noise_on sn sn_rng")
+#: the reference and the disturbance (kind, parameters), sensor noise on what the law
+#: sees (on, sigma and bias, generator state), the navigation's rates and latencies and the
+#: command latency ``nav`` (NAV_SIZE,), the measurements' history ``hist`` (H, 12) and the
+#: commands' ``cmdq`` (K + 1, 4) (armftc.engine.effects.navigate, delay_command)
+Signals = namedtuple("Signals", "ref_kind ref_p dist_kind dist_p noise_on sn sn_rng nav hist "
+                                "cmdq")
 #: where results go: the extra columns' offsets, the reaching threshold, the capsize angle,
 #: the rows (row j = k // decimation at rows[j - row0]), the online statistics, scratch (BUF_SIZE,)
 Outputs = namedtuple("Outputs", "c_ext reach_threshold capsize_rad rows row0 acc buf")
@@ -127,6 +130,15 @@ CUR_SIZE = 16
 CUR_V, CUR_VDOT, CUR_MEAN, CUR_TAU, CUR_SIGMA, CUR_NEXT = 0, 3, 6, 9, 10, 11
 #: sensor noise ``sn`` (SN_SIZE,) (armftc.model.environment.SensorNoise.packed)
 SN_SIZE = 16
+#: navigation ``nav`` (NAV_SIZE,): per channel (position x, y; depth z; heading psi; body
+#: velocity u, v, w; yaw rate r) its update period and its latency in control steps, the
+#: history's length H, whether any channel is held or late, the command latency K (control
+#: steps)
+NAV_CHANNELS = ("position", "depth", "heading", "velocity", "yaw_rate")
+NAV_PERIOD, NAV_LATENCY, NAV_H, NAV_ON, NAV_CMD, NAV_SIZE = 0, 5, 10, 11, 12, 16
+#: a channel's entries in a history row [eta (4), eta_dot (4), nu4 (4)] (-1: none)
+NAV_ENTRIES = ((0, 1, -1, -1, -1, -1), (2, -1, -1, -1, -1, -1), (3, -1, -1, -1, -1, -1),
+               (4, 5, 6, 8, 9, 10), (7, 11, -1, -1, -1, -1))
 #: thruster parameters ``tp`` (TP_SIZE,): count, time constant (s), allocation rows (4 or
 #: 6), roll and pitch hold gains kp (N m/rad) and kd (N m s/rad), whether the plant has
 #: thruster faults, whether its allocation knows them, and the faults active now (bit i:

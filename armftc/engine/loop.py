@@ -41,7 +41,7 @@ from armftc.engine.layout import (  # noqa: F401  (the ACC_*, X_* names: loop.* 
     C_NU, DIST_NONE, PLANT_MUJOCO, R_E, R_ETA, R_ETA_D, R_ETA_D_DOT, R_ETA_DOT, R_POS, R_QUAT,
     R_RPY, R_T, R_TAU, R_TAU_A, R_TAU_D, ROW_FIXED, ST_NONFINITE_COMMAND, ST_NONFINITE_STATE,
     ST_OK, ST_TIME_BACKWARDS, X_CURRENT, X_SCALE, X_SEEN, X_SETPOINT, X_SIZE, X_THRUST,
-    X_WRENCH, FT_THRUST, TP_FAULTS, Mujoco, Simplified)
+    X_WRENCH, FT_THRUST, NAV_CMD, NAV_SIZE, TP_FAULTS, Mujoco, Simplified)
 
 #: the per-step pieces of the closed loop, inlined into it (numba's IR inliner) so that the
 #: loop compiles to one function, as fast as it was before it was cut for the lockstep engine
@@ -159,7 +159,7 @@ def views(buf):
     return (buf[0:4], buf[4:8], buf[8:12], buf[12:16], buf[16:20], buf[20:24], buf[24:28],
             buf[BUF_TAU:BUF_TAU + 4], buf[BUF_TAU + 4:BUF_TAU + 8],
             buf[BUF_TAU + 8:BUF_TAU + 12], buf[40:44], buf[44:48], buf[48:52], buf[52:56],
-            buf[56:60], buf[64:68], buf[68:72], buf[72:76])
+            buf[56:60], buf[64:68], buf[68:72], buf[72:76], buf[76:80])
 
 
 @_inline
@@ -171,7 +171,7 @@ def observe(k, span, plant, sig, bv):
     plant_kind, simp, mj, fx, tau_max = plant
     sstate = simp.state
     body, nv, xpos, xmat, xquat, ws = mj.body, mj.nv, mj.xpos, mj.xmat, mj.xquat, mj.ws
-    ref_kind, ref_p, dist_kind, dist_p, noise_on, sn, sn_rng = sig
+    ref_kind, ref_p, dist_kind, dist_p, noise_on, sn, sn_rng, nav, hist, cmdq = sig
     eta, eta_dot, nu4, rpy, r_eta, r_dot, r_ddot = bv[0], bv[1], bv[2], bv[3], bv[4], bv[5], \
         bv[6]
     if plant_kind == PLANT_MUJOCO:
@@ -186,6 +186,7 @@ def observe(k, span, plant, sig, bv):
     K.reference(ref_kind, t, ref_p, r_eta, r_dot, r_ddot)
     if noise_on:
         E.sense(sn, sn_rng, eta, eta_dot, nu4, bv[15], bv[16], bv[17])
+        E.navigate(nav, hist, k, bv[15], bv[16], bv[17])
     return t
 
 
@@ -210,7 +211,7 @@ def advance(k, t, span, plant, la, sig, out, bv):
     ma, da, body, nv, qvel, qfrc_applied, qfrc_passive, qfrc_bias, xpos, xmat, xquat, \
         warning, hp, ws, mjx = mj
     lp, cs, tel_idx, s_lo = la
-    ref_kind, ref_p, dist_kind, dist_p, noise_on, sn, sn_rng = sig
+    ref_kind, ref_p, dist_kind, dist_p, noise_on, sn, sn_rng, nav, hist, cmdq = sig
     c_ext, reach_threshold, capsize_rad, rows, row0, acc, buf = out
     eta, eta_dot, rpy, r_eta, r_dot = bv[0], bv[1], bv[3], bv[4], bv[5]
     tau, tau_a, tau_u = bv[7], bv[8], bv[9]
@@ -273,6 +274,10 @@ def advance(k, t, span, plant, la, sig, out, bv):
     # the plant over one control period
     if not _finite(tau):
         return ST_NONFINITE_COMMAND
+    cmd = tau                                 # what reaches the actuators
+    if nav[NAV_CMD] > 0.0:
+        cmd = bv[18]
+        E.delay_command(nav, cmdq, k, tau, cmd)
     for sub in range(substeps):
         tp = steps[0] * dt
         if plant_kind == PLANT_MUJOCO:
@@ -282,7 +287,7 @@ def advance(k, t, span, plant, la, sig, out, bv):
                 K.mj_readout(body, nnu == 6, xpos, xmat, xquat, ws, nv, s_eta, s_eta_dot,
                              s_nu4, s_rpy)
             K.disturbance(dist_kind, tp, eta if sub == 0 else s_eta, dist_p, tau_u)
-            st = E.mj_step_full(mj, tp, tau, tau_max, tau_u, dt, fx)
+            st = E.mj_step_full(mj, tp, cmd, tau_max, tau_u, dt, fx)
             steps[0] += 1
             if st != 0:
                 for i in range(4):
@@ -294,7 +299,7 @@ def advance(k, t, span, plant, la, sig, out, bv):
                     tau_a[i] = fx_tau_a[i]
                 return ST_NONFINITE_STATE
         else:
-            E.simplified_step_full(tp, dt, sstate[0:4], sstate[4:8], tau, tau_max, mp,
+            E.simplified_step_full(tp, dt, sstate[0:4], sstate[4:8], cmd, tau_max, mp,
                                    dist_kind, dist_p, tau_u, sws, fx)
             steps[0] += 1
             if not _finite(sstate):
@@ -305,7 +310,7 @@ def advance(k, t, span, plant, la, sig, out, bv):
         tau_a[i] = fx_tau_a[i]
     # row k is complete: its statistics count
     sv = cs[s_lo:s_lo + 4] if s_lo >= 0 else no_s
-    accumulate(acc, k, tail0, r_eta, eta, tau, tau_max, sv, rpy, limits, th_on, aux[0])
+    accumulate(acc, k, tail0, r_eta, eta, cmd, tau_max, sv, rpy, limits, th_on, aux[0])
     accumulate_effort(acc, tau_a)
     if keep:
         row = rows[j - row0]
@@ -374,3 +379,21 @@ NO_MUJOCO = Mujoco(0, 0, 0, 4, _NONE1, _NONE1, _NONE1, _NONE1, _NONE2, _NONE2, _
                    _NONE_I, _NONE1, _NONE_WS, _NONE_MJX)
 #: the noise arguments of a run without sensor noise
 NO_NOISE = (False, np.zeros(E.SN_SIZE), np.zeros(4, dtype=np.int64))
+
+
+def navigation_arrays(periods=(1,) * 5, latencies=(0,) * 5, command_latency: int = 0):
+    """(nav, hist, cmdq) of :func:`armftc.engine.effects.navigate` and ``delay_command``:
+    each channel's update period and latency in control steps, the command latency K."""
+    nav = np.zeros(NAV_SIZE)
+    nav[0:5] = periods
+    nav[5:10] = latencies
+    h = max(int(p) + int(lat) for p, lat in zip(periods, latencies))
+    nav[10] = h
+    nav[11] = 1.0 if any(int(p) != 1 or int(lat) != 0 for p, lat in zip(periods, latencies)) \
+        else 0.0
+    nav[NAV_CMD] = int(command_latency)
+    return nav, np.zeros((h, 12)), np.zeros((int(command_latency) + 1, 4))
+
+
+#: the navigation arguments of a run whose controller sees every step at once
+NO_NAV = navigation_arrays()

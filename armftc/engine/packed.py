@@ -1,8 +1,8 @@
 """The lockstep engine's vehicles as rows of four tables instead of a list of bundles.
 
-A :data:`~armftc.engine.layout.Vehicle` bundle is a tree of named tuples holding 60 arrays
+A :data:`~armftc.engine.layout.Vehicle` bundle is a tree of named tuples holding 63 arrays
 and 21 numbers. Fetched from a numba typed List, every array in it is reference-counted
-on the way in and out (120 atomic operations on 60 separately allocated headers) and the
+on the way in and out (126 atomic operations on 63 separately allocated headers) and the
 whole tree is copied: about 2-4 us a vehicle and a control period, a third of what a
 period of the 6-DOF plant costs, and with N vehicles in turn each header is a cache miss.
 
@@ -32,7 +32,7 @@ from armftc.engine.layout import (Effects, LawArgs, Mujoco, MjWorkspace, Outputs
                                   Signals, Simplified, Span, ThrusterArrays, Vehicle)
 
 #: arrays, integers (and flags) and floats of one bundle
-N_ARRAYS, N_INTS, N_FLOATS = 60, 16, 5
+N_ARRAYS, N_INTS, N_FLOATS = 63, 16, 5
 
 _inline = nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 
@@ -104,7 +104,8 @@ _ARRAYS = ([(_I, 1)] + [(_F, 1)] * 7 + [(_F, 2)] * 3 + [(np.dtype(np.int32), 1),
            + [(_F, 2)] * 9 + [(_F, 1), (_F, 2)] + [(_F, 1), (_F, 2), (_F, 2), (_F, 1)]
            + [(_F, 1), (_I, 1), (_F, 1), (_F, 2), (_F, 2), (_F, 1), (_F, 1), (_F, 2)]
            + [(_F, 1)] * 2 + [(_F, 2), (_F, 2), (_F, 1), (_F, 2), (_F, 2)]
-           + [(_F, 1)] * 8 + [(_I, 1)] + [(_F, 1)] * 3 + [(_I, 1), (_I, 1), (_F, 2)]
+           + [(_F, 1)] * 8 + [(_I, 1)] + [(_F, 1)] * 3 + [(_I, 1)]
+           + [(_F, 1), (_F, 2), (_F, 2)] + [(_I, 1), (_F, 2)]
            + [(_F, 1)] * 2)
 _WARNING = 11
 assert len(_ARRAYS) == N_ARRAYS
@@ -155,7 +156,7 @@ def vehicle(tabs, i):
     plant = PlantArgs(n[5], simplified, mj, fx, _f1(p, s, 48))
     la = LawArgs(_f1(p, s, 49), _f1(p, s, 50), _i1(p, s, 51), n[11])
     sig = Signals(n[12], _f1(p, s, 52), n[13], _f1(p, s, 53), n[14] != 0, _f1(p, s, 54),
-                  _i1(p, s, 55))
-    out = Outputs(_i1(p, s, 56), f[3], f[4], _f2(p, s, 57), n[15], _f1(p, s, 58),
-                  _f1(p, s, 59))
+                  _i1(p, s, 55), _f1(p, s, 56), _f2(p, s, 57), _f2(p, s, 58))
+    out = Outputs(_i1(p, s, 59), f[3], f[4], _f2(p, s, 60), n[15], _f1(p, s, 61),
+                  _f1(p, s, 62))
     return Vehicle(span, plant, la, sig, out)

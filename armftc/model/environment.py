@@ -21,10 +21,13 @@ from armftc.engine import effects as E
 from armftc.model.params import _check_tuple
 
 __all__ = ["Current", "SensorNoise", "SENSOR_CHANNELS", "DEFAULT_SENSOR_SIGMA",
-           "parse_current", "parse_sensor_noise"]
+           "NAV_CHANNELS", "navigation", "parse_channels", "parse_current",
+           "parse_sensor_noise"]
 
 #: The channels of :class:`SensorNoise`, in order.
 SENSOR_CHANNELS = ("x", "y", "z", "psi", "u", "v", "w", "r")
+#: The navigation's channel groups, each with its own rate and latency
+NAV_CHANNELS = ("position", "depth", "heading", "velocity", "yaw_rate")
 
 #: Default standard deviations of the navigation solution a small ROV's controller gets:
 #: x, y 0.02 m (USBL aided by a DVL: raw USBL fixes scatter about 0.1 m at tens of metres,
@@ -77,16 +80,40 @@ class Current:
 @dataclasses.dataclass(frozen=True)
 class SensorNoise:
     """Gaussian noise ``sigma`` and constant ``bias`` per channel (:data:`SENSOR_CHANNELS`)
-    on the state the controller receives, drawn from ``seed`` at the control rate."""
+    on the state the controller receives, drawn from ``seed`` at the control rate; and
+    optionally the navigation's timing per channel group (:data:`NAV_CHANNELS`: position x,
+    y; depth z; heading psi; body velocity u, v, w with eta_dot's x, y, z; yaw rate r with
+    psi_dot): its update ``rate`` (Hz, None: every control step; held between updates) and
+    its ``latency`` (s), each a dict by channel or a 5-tuple (:func:`navigation`)."""
 
     sigma: tuple[float, ...] = DEFAULT_SENSOR_SIGMA
     bias: tuple[float, ...] = (0.0,) * 8
     seed: int = 0
+    rate: tuple = (None,) * 5
+    latency: tuple = (0.0,) * 5
 
     def __post_init__(self):
         object.__setattr__(self, "sigma", _vector("sensor noise sigma", self.sigma, 8,
                                                   nonnegative=True))
         object.__setattr__(self, "bias", _vector("sensor noise bias", self.bias, 8))
+        rate = _by_channel("sensor rate", self.rate, None)
+        for c, r in zip(NAV_CHANNELS, rate):
+            if r is not None and not (isinstance(r, (int, float)) and not isinstance(r, bool)
+                                      and math.isfinite(r) and r > 0):
+                raise ValueError(f"sensor rate {c}: expected Hz > 0 or None (every control "
+                                 f"step), got {r!r}")
+        latency = _by_channel("sensor latency", self.latency, 0.0)
+        for c, lat in zip(NAV_CHANNELS, latency):
+            if not (isinstance(lat, (int, float)) and not isinstance(lat, bool)
+                    and math.isfinite(lat) and lat >= 0):
+                raise ValueError(f"sensor latency {c}: expected seconds >= 0, got {lat!r}")
+        object.__setattr__(self, "rate", tuple(None if r is None else float(r) for r in rate))
+        object.__setattr__(self, "latency", tuple(float(v) for v in latency))
+
+    @property
+    def timed(self) -> bool:
+        """Whether a channel comes at its own rate or late."""
+        return any(r is not None for r in self.rate) or any(v > 0 for v in self.latency)
 
     def packed(self) -> tuple[np.ndarray, np.ndarray]:
         """(sn, rng) of the kernels, at the start of a run."""
@@ -97,6 +124,70 @@ class SensorNoise:
 
     def with_seed(self, seed: int) -> "SensorNoise":
         return dataclasses.replace(self, seed=int(seed))
+
+
+def _by_channel(what: str, value, default) -> tuple:
+    """A 5-tuple by NAV_CHANNELS from a dict {channel: value} or a sequence of five."""
+    if isinstance(value, dict):
+        unknown = set(value) - set(NAV_CHANNELS)
+        if unknown:
+            raise ValueError(f"{what}: unknown channel {sorted(unknown)[0]!r}; expected "
+                             f"{', '.join(NAV_CHANNELS)}")
+        return tuple(value.get(c, default) for c in NAV_CHANNELS)
+    value = tuple(value)
+    if len(value) != 5:
+        raise ValueError(f"{what}: expected one value per channel ({', '.join(NAV_CHANNELS)}),"
+                         f" got {len(value)}")
+    return value
+
+
+def _steps(seconds: float, control_dt: float, what: str) -> int:
+    n = seconds / control_dt
+    k = int(round(n))
+    if abs(n - k) > 1e-9 * max(1.0, n):
+        raise ValueError(f"{what} = {seconds:g} s is not a whole number of control periods "
+                         f"({control_dt:g} s)")
+    return k
+
+
+def navigation(noise: "SensorNoise | None", control_dt: float, command_latency: int = 0):
+    """The kernels' navigation arrays (nav, hist, cmdq) (armftc.engine.effects.navigate,
+    delay_command) of ``noise``'s rates and latencies at the control period ``control_dt``
+    and a command latency of ``command_latency`` control periods; None when there is
+    neither. A rate's period and a latency must be whole numbers of control periods (a
+    ValueError naming the channel otherwise), a rate no faster than the control's."""
+    from armftc.engine.loop import navigation_arrays
+    timed = noise is not None and noise.timed
+    if not timed and not command_latency:
+        return None
+    periods, latencies = [1] * 5, [0] * 5
+    if timed:
+        for c, (r, lat) in enumerate(zip(noise.rate, noise.latency)):
+            name = NAV_CHANNELS[c]
+            if r is not None:
+                if r * control_dt > 1.0 + 1e-9:
+                    raise ValueError(f"sensor rate {name} = {r:g} Hz is faster than the "
+                                     f"control ({1.0 / control_dt:g} Hz)")
+                periods[c] = _steps(1.0 / r, control_dt, f"sensor rate {name}: its period")
+            latencies[c] = _steps(lat, control_dt, f"sensor latency {name}")
+    return navigation_arrays(periods, latencies, command_latency)
+
+
+def parse_channels(text: str, option: str) -> dict:
+    """"position=1,depth=20" -> {"position": 1.0, "depth": 20.0} (NAV_CHANNELS); ValueError
+    naming ``option`` (the flag the user typed)."""
+    out = {}
+    for item in str(text).split(","):
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep or name not in NAV_CHANNELS:
+            raise ValueError(f"{option}: expected CHANNEL=VALUE items with CHANNEL one of "
+                             f"{', '.join(NAV_CHANNELS)}, got {item!r}")
+        try:
+            out[name] = float(value)
+        except ValueError:
+            raise ValueError(f"{option}: {name} needs a number, got {value!r}") from None
+    return out
 
 
 def parse_current(text: str, option: str = "--current") -> tuple[float, float, float]:

@@ -47,7 +47,7 @@ class Fused:
     """The compiled closed loop of one (plant, controller, reference, disturbance), all of
     them built-in; :meth:`build` returns None when one is not."""
 
-    def __init__(self, plant, pargs, cargs, rargs, dargs, noise=None):
+    def __init__(self, plant, pargs, cargs, rargs, dargs, noise=None, nav=None):
         self.plant = plant
         self.pargs, self.cargs, self.rargs, self.dargs = pargs, cargs, rargs, dargs
         self.nnu = len(plant.nu)
@@ -57,19 +57,21 @@ class Fused:
         self.tel_idx = L.telemetry_index(cargs.telemetry)
         self.s_lo = cargs.telemetry["s"][0] if "s" in cargs.telemetry else -1
         self.noise = L.NO_NOISE if noise is None else (True, *noise.packed())
-        self.signals = Y.Signals(rargs[0], rargs[1], dargs[0], dargs[1], *self.noise)
+        self.signals = Y.Signals(rargs[0], rargs[1], dargs[0], dargs[1], *self.noise,
+                                 *(L.NO_NAV if nav is None else nav))
         self.buf = np.zeros(Y.BUF_SIZE)
         self.steps = np.zeros(1, dtype=np.int64)
 
     @classmethod
-    def build(cls, plant, controller, reference, noise=None) -> "Fused | None":
+    def build(cls, plant, controller, reference, noise=None, nav=None) -> "Fused | None":
         cargs = controller_args(controller)
-        return None if cargs is None else cls.build_parts(plant, cargs, reference, noise)
+        return None if cargs is None else cls.build_parts(plant, cargs, reference, noise, nav)
 
     @classmethod
-    def build_parts(cls, plant, cargs, reference, noise=None) -> "Fused | None":
+    def build_parts(cls, plant, cargs, reference, noise=None, nav=None) -> "Fused | None":
         """:meth:`build` with the controller's kernel arguments ``cargs`` given (a
-        :class:`~armftc.controllers.compiled.ControllerKernel`)."""
+        :class:`~armftc.controllers.compiled.ControllerKernel`); ``nav``: the run's
+        navigation arrays (armftc.model.environment.navigation; None: none)."""
         from armftc.model.disturbances import compiled_disturbance
         from armftc.model.references import compiled_reference
 
@@ -77,7 +79,7 @@ class Fused:
         rargs, dargs = compiled_reference(reference), compiled_disturbance(plant.disturbance)
         if pargs is None or rargs is None or dargs is None:
             return None
-        return cls(plant, pargs, cargs, rargs, dargs, noise)
+        return cls(plant, pargs, cargs, rargs, dargs, noise, nav)
 
     def run(self, k0, k1, *, n_rows, decimation, t0, control_dt, substeps, reach_threshold,
             capsize_rad, rows, row0, acc) -> tuple[int, int]:

@@ -53,6 +53,8 @@ class BatchRun:
     params: the plant's vehicle (None: the batch's ``params``).
     eta0, nu0: initial pose (default reference(0)) and body velocity.
     sensor_noise: an :class:`armftc.model.environment.SensorNoise` on what its controller sees.
+    faults: thruster faults of this vehicle (armftc.vehicles.faults), after the batch
+      options' own (a campaign's drawn fault), with the options' allocation.
     """
 
     controller: object
@@ -62,6 +64,16 @@ class BatchRun:
     eta0: object = None
     nu0: object = None
     sensor_noise: object = None
+    faults: tuple = ()
+
+
+def _with_faults(p, r: "BatchRun", options):
+    """The plant ``p`` of run ``r`` with the options' faults and the run's own (a plant
+    reused from the run before is given its faults again, or none)."""
+    if r.faults or p.faults != tuple(getattr(options, "faults", ())):
+        p.set_faults(tuple(getattr(options, "faults", ())) + tuple(r.faults),
+                     aware=getattr(options, "fault_aware", False))
+    return p
 
 
 @dataclasses.dataclass
@@ -178,7 +190,8 @@ def simulate_batch(plant: str, runs: Sequence[BatchRun], duration: float, *,
             r = runs[i]
             keep = KeepResult()
             try:
-                p = get_plant(base if r.params is None else r.params)
+                p = _with_faults(get_plant(base if r.params is None else r.params), r,
+                                 options)
                 simulate(p, r.controller, r.reference, duration,
                          disturbance=r.disturbance, sensor_noise=r.sensor_noise,
                          eta0=r.eta0, nu0=r.nu0, observers=[keep], run=run)
@@ -246,7 +259,7 @@ def _lockstep_batch(plant, runs, duration, base, dt, threads, run, options):
                           physics_only=True)[0]
     plants = []
     for r in runs:
-        p = build(base if r.params is None else r.params)
+        p = _with_faults(build(base if r.params is None else r.params), r, options)
         if r.disturbance is not None:
             p.disturbance = r.disturbance
         p.reset(eta=r.reference(0.0).eta if r.eta0 is None else r.eta0, nu=r.nu0)

@@ -267,6 +267,9 @@ class RunOptions:
       reach_threshold: ||s|| level that defines the reaching time metric.
       capsize_deg: roll or pitch limit whose first crossing the online statistics keep
         (``result.online``), for :func:`armftc.sim.outcome.classify` of a decimated result.
+      command_latency: control periods between a command and the actuators receiving it
+        (0: the same step); the result's ``tau_cmd`` is the controller's command, the
+        actuators get the one of ``command_latency`` periods earlier (zero before).
     """
 
     control_dt: float | None = None
@@ -275,6 +278,7 @@ class RunOptions:
     engine: str = "auto"
     reach_threshold: float = 0.05
     capsize_deg: float = 60.0
+    command_latency: int = 0
 
     def __post_init__(self):
         if self.control_dt is not None and (
@@ -300,6 +304,10 @@ class RunOptions:
         if isinstance(c, bool) or not isinstance(c, (int, float, np.floating)) \
                 or not 0 < c <= 180:
             raise ValueError(f"capsize_deg: expected degrees in (0, 180], got {c!r}")
+        k = self.command_latency
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:
+            raise ValueError(f"command_latency: expected a whole number of control periods "
+                             f">= 0, got {k!r}")
 
 
 def run_options(run) -> RunOptions:
@@ -411,8 +419,10 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
 
     from armftc.engine.loop import new_acc
     from armftc.sim.adapter import Fused
-    fused = (Fused.build(plant, controller, reference, sensor_noise) if run.engine == "auto"
-             else None)
+    from armftc.model.environment import navigation
+    nav = navigation(sensor_noise, control_dt, run.command_latency)
+    fused = (Fused.build(plant, controller, reference, sensor_noise, nav)
+             if run.engine == "auto" else None)
     result, rows, n_kept = _new_result(plant, controller, fused, n_rows, decimation, window,
                                        control_dt, duration, sensor_noise)
     acc = new_acc()
@@ -444,7 +454,7 @@ def simulate(plant: Plant, controller, reference: Reference, duration: float, *,
         else:
             _run_python(plant, controller, reference, result, acc, n_rows, decimation,
                         t0_plant, control_dt, substeps, reach_threshold, capsize_rad,
-                        notify, steps_done, keep, sensor_noise)
+                        notify, steps_done, keep, sensor_noise, nav)
     except BaseException as exc:  # noqa: BLE001 - re-raised below, after flushing
         result.error = f"{type(exc).__name__}: {exc}"
         error = _located(exc, plant, steps_done[0], result.n)
@@ -553,9 +563,10 @@ def _run_fused(fused, result, rows, acc, n_rows, decimation, t0, control_dt, sub
 
 def _run_python(plant, controller, reference, result, acc, n_rows, decimation, t0_plant,
                 control_dt, substeps, reach_threshold, capsize_rad, notify,
-                steps_done, window, sensor_noise=None) -> None:
+                steps_done, window, sensor_noise=None, nav=None) -> None:
     """The loop in Python, for any plant, controller, reference and disturbance."""
-    from armftc.engine.effects import sense
+    from armftc.engine.effects import delay_command, navigate, sense
+    from armftc.engine.layout import NAV_CMD
     from armftc.engine.loop import accumulate, accumulate_effort
 
     telemetry = result.telemetry
@@ -575,6 +586,8 @@ def _run_python(plant, controller, reference, result, acc, n_rows, decimation, t
         eta, eta_dot = plant.eta, plant.eta_dot
         if sensor_noise is not None:
             sense(sn, sn_rng, f(eta), f(eta_dot), f(plant.nu4), seen[0], seen[1], seen[2])
+            if nav is not None:
+                navigate(nav[0], nav[1], k, seen[0], seen[1], seen[2])
             state = State(seen[0].copy(), seen[1].copy(), seen[2].copy())
         else:
             state = State(eta, eta_dot, plant.nu4)
@@ -609,10 +622,17 @@ def _run_python(plant, controller, reference, result, acc, n_rows, decimation, t
                 ext["current"][j] = plant.current_velocity
             if "seen_eta" in ext:
                 ext["seen_eta"][j] = seen[0]
+        if not np.all(np.isfinite(tau)):
+            raise SimulationDivergedError(plant.t, plant.state_vector(),
+                                          f"non-finite command tau = {tau}")
+        cmd = tau
+        if nav is not None and nav[0][NAV_CMD] > 0:
+            cmd = np.zeros(4)
+            delay_command(nav[0], nav[2], k, f(tau), cmd)
         for _ in range(substeps):
-            plant.step(tau)
+            plant.step(cmd)
         s = np.asarray(tel["s"], dtype=float) if "s" in tel else no_s
-        accumulate(acc, k, tail0, f(ref.eta), f(eta), f(tau), tau_max,
+        accumulate(acc, k, tail0, f(ref.eta), f(eta), f(cmd), tau_max,
                    f(s) if s.shape == (4,) else no_s, f(rpy), limits,
                    th_on, plant.allocation_scale if th_on else 1.0)
         accumulate_effort(acc, f(plant.tau_applied))

@@ -192,7 +192,10 @@ class Lockstep:
         else:
             self.cs[i] = 0.0
             cargs = ControllerKernel(None, np.zeros(1), self.cs[i], dict(self.telemetry_layout))
-        fused = Fused.build_parts(p, cargs, ref, noise)
+        from armftc.model.environment import navigation
+        fused = Fused.build_parts(p, cargs, ref, noise,
+                                  navigation(noise, self.control_dt,
+                                             self.run_opts.command_latency))
         if fused is None:
             raise ValueError(f"vehicle {i}: its reference and disturbance must be armftc's "
                              "own (Helix, Constant; the paper's disturbance)")

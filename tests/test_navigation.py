@@ -1,0 +1,154 @@
+"""What the controller sees when its navigation comes at its own rates and late, and when
+its commands reach the thrusters late (armftc.engine.effects.navigate, delay_command):
+held values change only at their update instants and carry the state of ``latency``
+earlier, a command latency of K periods shifts the applied force by exactly K periods, and
+both loops give the same bits."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import armftc
+from armftc.controllers.base import Controller
+from armftc.model.environment import SensorNoise, navigation
+from armftc.model.kinematics import world_to_body
+from armftc.sim.factory import PlantOptions, make_vehicle_plant
+
+CDT = 0.01                       # control period (s): 10 plant steps
+QUIET = (0.0,) * 8
+
+
+class Recorder(Controller):
+    """The known-parameter law, recording the state it is handed."""
+
+    def __init__(self, params):
+        super().__init__()
+        self.inner = armftc.make_controller("known", params)
+        self.seen = []
+
+    def telemetry(self):
+        return {}
+
+    def reset(self):
+        self.inner.reset()
+        self.seen = []
+
+    def __call__(self, t, state, ref):
+        self.seen.append(np.concatenate([state.eta, state.eta_dot, state.nu]))
+        return self.inner(t, state, ref)
+
+
+def _run(name="simplified", noise=None, latency=0, engine="auto", controller="known",
+         duration=2.0):
+    plant, _ = make_vehicle_plant(name)
+    law = Recorder(plant.params) if controller == "recorder" else \
+        armftc.make_controller(controller, plant.params)
+    r = armftc.simulate(plant, law, armftc.Helix(), duration, sensor_noise=noise,
+                        disturbance=armftc.PaperDisturbance(),
+                        run=armftc.RunOptions(control_dt=CDT, command_latency=latency,
+                                              engine=engine))
+    return r, law
+
+
+@pytest.mark.parametrize("name", ["simplified", "mujoco"])
+def test_each_channel_holds_the_state_of_its_last_arrived_update(name):
+    rates = {"position": 2.0, "depth": 10.0, "heading": 25.0, "velocity": 5.0,
+             "yaw_rate": 50.0}
+    lat = {"position": 0.3, "depth": 0.05, "heading": 0.0, "velocity": 0.12,
+           "yaw_rate": 0.02}
+    noise = SensorNoise(sigma=QUIET, rate=rates, latency=lat)
+    truth, _ = _run(name, controller="recorder")
+    r, law = _run(name, noise, controller="recorder")
+    seen = np.array(law.seen)
+    k = np.arange(len(seen))
+    # the run's own state at every control step, as the law would have seen it at once
+    nu4 = world_to_body(r.eta[:, 3], r.eta_dot) if name == "mujoco" else r.nu
+    flown = np.concatenate([r.eta, r.eta_dot, nu4], axis=1)
+    groups = {"position": [0, 1], "depth": [2], "heading": [3], "velocity": [4, 5, 6, 8, 9, 10],
+              "yaw_rate": [7, 11]}
+    for c, cols in groups.items():
+        P, L = int(round(1 / (rates[c] * CDT))), int(round(lat[c] / CDT))
+        j = np.where(k - L >= 0, ((k - L) // P) * P, 0)
+        np.testing.assert_allclose(seen[:, cols], flown[j][:, cols], rtol=0, atol=1e-12,
+                                   err_msg=c)
+        changed = np.flatnonzero(np.any(np.diff(seen[:, cols], axis=0) != 0, axis=1)) + 1
+        assert np.all((changed - L) % P == 0), c      # only at update instants
+        assert len(changed) > 0.8 * (len(k) - L) / P - 1, c
+    np.testing.assert_array_equal(r.extras["seen_eta"], seen[:, :4])
+    assert truth.metrics["rms_error"] != r.metrics["rms_error"]
+
+
+@pytest.mark.parametrize("K", [1, 4])
+def test_a_command_latency_shifts_the_applied_force_by_exactly_k_periods(K):
+    base, _ = _run()
+    late, _ = _run(latency=K)
+    tau_max = armftc.AUVParams().tau_max_array
+    np.testing.assert_array_equal(late.tau_applied[:K], 0.0)
+    np.testing.assert_array_equal(late.tau_applied[K:],
+                                  np.clip(late.tau_cmd[:-K], -tau_max, tau_max))
+    np.testing.assert_array_equal(base.tau_applied, np.clip(base.tau_cmd, -tau_max, tau_max))
+    assert not np.array_equal(late.eta, base.eta)
+
+
+@pytest.mark.parametrize("name", ["simplified", "mujoco"])
+def test_both_loops_agree_with_rates_latencies_noise_and_command_latency(name):
+    noise = SensorNoise(seed=4, rate={"position": 1.0, "velocity": 10.0},
+                        latency={"position": 0.5, "heading": 0.03})
+    a, _ = _run(name, noise, latency=2, controller="armftc")
+    b, _ = _run(name, noise, latency=2, controller="armftc", engine="python")
+    for f in ("eta", "tau_cmd", "tau_applied", "nu"):
+        np.testing.assert_array_equal(getattr(a, f), getattr(b, f))
+    np.testing.assert_array_equal(a.extras["seen_eta"], b.extras["seen_eta"])
+    assert a.metrics["rms_error"] == b.metrics["rms_error"]
+    assert a.metrics["saturation_fraction"] == b.metrics["saturation_fraction"]
+
+
+def test_thrusters_receive_the_late_command():
+    opts = PlantOptions(vehicle="bluerov2-heavy", actuators="thrusters")
+    runs = []
+    for K in (0, 3):
+        plant, _ = make_vehicle_plant("simplified", options=opts)
+        runs.append(armftc.simulate(plant, armftc.make_controller("known", plant.params),
+                                    armftc.preset("bluerov2-heavy").helix, 1.0,
+                                    run=armftc.RunOptions(control_dt=CDT, command_latency=K)))
+    base, late = runs
+    # the set-points follow the command they were allocated from: 3 periods late, the same
+    # allocation of the same command (the allocation has no memory)
+    plant, _ = make_vehicle_plant("simplified", options=opts)
+    for k in range(3, 60):
+        ctrl, _ = plant.thrusters.allocate(late.tau_cmd[k - 3])
+        np.testing.assert_array_equal(late.extras["thrust_setpoint"][k], ctrl)
+    np.testing.assert_array_equal(late.extras["thrust_setpoint"][:3], 0.0)
+
+
+def test_bad_navigation_is_a_value_error():
+    with pytest.raises(ValueError, match="unknown channel 'gps'"):
+        SensorNoise(rate={"gps": 1.0})
+    with pytest.raises(ValueError, match="sensor rate position"):
+        SensorNoise(rate={"position": -1.0})
+    with pytest.raises(ValueError, match="sensor latency depth"):
+        SensorNoise(latency={"depth": -0.1})
+    with pytest.raises(ValueError, match="not a whole number of control periods"):
+        navigation(SensorNoise(rate={"position": 3.0}), 0.01)
+    with pytest.raises(ValueError, match="sensor latency heading"):
+        navigation(SensorNoise(latency={"heading": 0.015}), 0.01)
+    with pytest.raises(ValueError, match="faster than the control"):
+        navigation(SensorNoise(rate={"heading": 200.0}), 0.01)
+    for bad in (-1, 1.5, True):
+        with pytest.raises(ValueError, match="command_latency"):
+            armftc.RunOptions(command_latency=bad)
+    assert navigation(SensorNoise(), 0.01) is None and navigation(None, 0.01) is None
+
+
+def test_helix_cli_rejects_bad_timing_with_one_line(tmp_path, capsys):
+    from armftc.apps.cli import run_main
+    from armftc.apps.helix import main
+    out = tmp_path / "run.rrd"
+    for argv in (["--sensor-rate", "position=3"], ["--sensor-rate", "gps=1"],
+                 ["--sensor-latency", "depth=0.015"], ["--sensor-rate", "heading=x"]):
+        rc = run_main(main, argv + ["--control-dt", "0.01", "--no-render", "--duration",
+                                    "0.1", "--save", str(out)])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert rc == 2 and len(err) == 1, (argv, err)
+        assert not out.exists()
