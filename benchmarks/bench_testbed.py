@@ -9,7 +9,7 @@ plant steps, on the 6-DOF body and the 4-DOF model:
 * faults: t1 failing at 1 s with the fault-aware allocation (its offsets recomputed once),
   t6 at 50 % from 2 s;
 * timing: the navigation at realistic rates and latencies (position 1 Hz 0.5 s late,
-  velocity 5 Hz, depth and heading 20 Hz) and a command latency of 1 period, at 50 Hz
+  velocity 5 Hz, depth and heading 10 Hz) and a command latency of 1 period, at 50 Hz
   control;
 * both, and "off" at 50 Hz control (the baseline of the timed runs).
 
@@ -34,7 +34,7 @@ from armftc.sim.factory import PlantOptions, make_vehicle_plant  # noqa: E402
 BLUE = "bluerov2-heavy"
 FAULTS = ("t1=failure@1", "t6=loss:0.5@2")
 TIMING = SensorNoise(sigma=(0.0,) * 8,
-                     rate={"position": 1.0, "depth": 20.0, "heading": 20.0, "velocity": 5.0},
+                     rate={"position": 1.0, "depth": 10.0, "heading": 10.0, "velocity": 5.0},
                      latency={"position": 0.5})
 
 

@@ -142,8 +142,11 @@ def test_the_aware_allocation_is_the_healthy_thrusters_minimum_norm(dead):
 
 
 def test_the_unaware_allocation_keeps_commanding_the_failed_thruster():
+    """Unaware, the allocation is the healthy vehicle's whatever the faults (a stuck or
+    biased thrust is not compensated either: an allocation that subtracted the offsets
+    while unaware passed every other test)."""
     aware = _plant("simplified", ["t1=failure@0.5"], aware=True)
-    unaware = _plant("simplified", ["t1=failure@0.5"])
+    unaware = _plant("simplified", ["t1=failure@0.5", "t3=bias:4@0", "t5=stuck:10@0"])
     healthy = _plant("simplified")
     tau = np.array([20.0, 5.0, 0.0, 2.0])
     u_h, _ = _command(healthy, tau)
