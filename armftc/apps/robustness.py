@@ -260,14 +260,13 @@ def _replay(argv) -> int:
         setup.controller.reset()    # its telemetry exists once it is reset
         rec = open_recording(tmp, blueprint=make_blueprint(
             telemetry=controller_telemetry(setup.controller), has_video=args.render,
-            **effects_layout(setup.plant)))
+            **effects_layout(setup.plant, setup.noise)))
         try:
             result = armftc.simulate(setup.plant, setup.controller, setup.reference,
                                      spec.duration, disturbance=setup.disturbance,
                                      eta0=setup.eta0, observers=observers, recording=rec,
-                                     run=armftc.RunOptions(
-                                         control_dt=spec.control_dt,
-                                         reach_threshold=spec.reach_threshold))
+                                     sensor_noise=setup.noise,
+                                     run=setup.run_options(spec))
         except Exception as exc:  # noqa: BLE001 - the run's own failure, reported below
             error, result = exc, keep.result
         finally:

@@ -44,6 +44,17 @@ class RunSetup:
     nominal: object        # AUVParams the controller was given
     drawn: object          # the Draw (armftc.campaign.uncertainty) the plant was built from
     vehicle: object        # armftc.Vehicle of the run (the drawn vehicle), None without a plant
+    noise: object = None   # the SensorNoise of what the controller sees (None: the truth)
+    command_latency: int = 0
+
+    def run_options(self, spec, **kw):
+        """The RunOptions of this run (its control period, command latency, thresholds),
+        with ``kw`` on top (decimation, window)."""
+        from armftc.sim.runner import RunOptions
+        return RunOptions(**{"control_dt": spec.control_dt,
+                             "reach_threshold": spec.reach_threshold,
+                             "capsize_deg": spec.thresholds().capsize_deg,
+                             "command_latency": self.command_latency, **kw})
 
 
 def build_run(spec: CampaignSpec, index: int, *, plant: bool = True) -> RunSetup:
@@ -77,7 +88,8 @@ def build_run(spec: CampaignSpec, index: int, *, plant: bool = True) -> RunSetup
             drawn.disturbance_scale * a for a in disturbance.amplitude))
     eta0 = np.asarray(spec.eta0, dtype=float) + drawn.eta0_offset
     return RunSetup(run, plant, controller, spec.reference(f), disturbance, eta0, nominal,
-                    drawn, vehicle)
+                    drawn, vehicle, spec.sensors(f, run.draw),
+                    int(f.get("command_latency", 0)))
 
 
 def _flatten(metrics: dict) -> dict:
@@ -162,14 +174,10 @@ def run_many(jobs, *, threads: int = 1, timing: dict | None = None) -> list[list
     :func:`run_chunk` gives. ``timing`` (a dict), if given, gets "batch_s": the wall
     seconds spent inside the batches."""
     from armftc.sim.batch import BatchRun, simulate_batch
-    from armftc.sim.runner import RunOptions
 
     rows: dict = {}
     groups: dict = {}
     for job, (spec, indices) in enumerate(jobs):
-        run_options = RunOptions(control_dt=spec.control_dt, decimation=decimation_of(spec),
-                                 reach_threshold=spec.reach_threshold,
-                                 capsize_deg=spec.thresholds().capsize_deg)
         for index in indices:
             c0 = time.perf_counter()
             run = spec.run(index)
@@ -182,6 +190,7 @@ def run_many(jobs, *, threads: int = 1, timing: dict | None = None) -> list[list
                                                time.perf_counter() - c0)
                 continue
             row.update({f"drawn_{k}": float(v) for k, v in setup.drawn.values.items()})
+            run_options = setup.run_options(spec, decimation=decimation_of(spec))
             key = (run.factors["plant"], spec.plant_options(run.factors), spec.duration,
                    spec.dt, run_options)
             groups.setdefault(key, []).append((job, spec, index, row, setup,
@@ -190,6 +199,7 @@ def run_many(jobs, *, threads: int = 1, timing: dict | None = None) -> list[list
         b0 = time.perf_counter()
         batch = simulate_batch(
             plant, [BatchRun(c, s.reference, s.disturbance, s.drawn.params, s.eta0,
+                             sensor_noise=s.noise,
                              faults=() if s.drawn.fault is None else (s.drawn.fault,))
                     for c, (*_, s, _) in zip(_shared_vector_controllers(items), items)],
             duration, dt=dt, threads=threads, options=options, run=run_options)

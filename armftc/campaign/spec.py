@@ -18,7 +18,10 @@ A spec (TOML, read with the standard library's ``tomllib``)::
     # parameters, MJCF and helix), "actuators" ("ideal", "thrusters"), "current"
     # ([vx, vy, vz] m/s, world frame), "roll_pitch_hold" (true/false, thrusters only),
     # "thruster_faults" (lists of faults, NAME=KIND[:VALUE]@T0[-T1] each, thrusters only:
-    # [[], ["t1=failure@20"]]), "fault_aware" (true/false: the allocation knows them) and
+    # [[], ["t1=failure@20"]]), "fault_aware" (true/false: the allocation knows them),
+    # "sensors" ("none", or a table: noise = "default" | a scale | "x=0.05,...", rate =
+    # {position = 1.0, ...} Hz, latency = {position = 0.5, ...} s: docs/testbed.md; the
+    # noise seeded per vehicle), "command_latency" (control periods) and
     # "gains.<field>" / "gains.<field>[i]" (a field of the controller's gain dataclass:
     # ARMFTCGains, RISEGains, a user controller's)
 
@@ -50,6 +53,8 @@ import re
 import tomllib
 from pathlib import Path
 
+import numpy as np
+
 from armftc.model.params import AUVParams
 from armftc.model.references import Helix
 
@@ -57,7 +62,8 @@ __all__ = ["CampaignSpec", "RunSpec", "load_spec", "GRID_FACTORS"]
 
 #: Grid factors that are not "params.*" or "helix.*".
 GRID_FACTORS = ("plant", "controller", "disturbance", "bg", "uncertainty_level", "vehicle",
-                "actuators", "current", "roll_pitch_hold", "thruster_faults", "fault_aware")
+                "actuators", "current", "roll_pitch_hold", "thruster_faults", "fault_aware",
+                "sensors", "command_latency")
 
 _TOP = {"name", "seed", "draws", "duration", "dt", "control_dt", "grid", "uncertainty",
         "outcome", "eta0", "reach_threshold", "description", "gains"}
@@ -154,8 +160,14 @@ class CampaignSpec:
             factors = self.point_factors(point)
             nominal = self.nominal(factors)
             self.controller(factors, nominal)
-            opts = self.plant_options(factors)
+            try:                                  # rates and latencies at this control period
+                from armftc.model.environment import navigation
+                navigation(self.sensors(factors, 0), self.control_dt or self.dt,
+                           factors.get("command_latency", 0))
+            except ValueError as exc:
+                raise ValueError(f"campaign spec: grid.sensors: {exc}") from None
             if fault is not None:                 # a drawn fault needs those thrusters
+                opts = self.plant_options(factors)
                 if opts.actuators != "thrusters":
                     raise ValueError("campaign spec: uncertainty.thruster_fault needs "
                                      "actuators 'thrusters' at every grid point")
@@ -299,6 +311,13 @@ class CampaignSpec:
         kw = {m.group(1): v for k, v in factors.items() if (m := _HELIX.match(k))}
         return dataclasses.replace(preset(factors.get("vehicle", "paper")).helix, **kw)
 
+    def sensors(self, factors: dict, draw: int):
+        """The SensorNoise of a grid point for vehicle ``draw`` (None: the true state), its
+        noise seeded by the campaign's seed and the draw (not by the grid point: every
+        point sees a vehicle's same noise)."""
+        seed = int(np.random.SeedSequence([self.seed, int(draw), 7]).generate_state(1)[0])
+        return sensor_model(factors.get("sensors", "none"), seed)
+
     def plant_options(self, factors: dict):
         """The :class:`armftc.sim.factory.PlantOptions` of a grid point (a campaign's current
         is constant)."""
@@ -322,6 +341,24 @@ class CampaignSpec:
                                 fault_aware=factors.get("fault_aware", False))
         except ValueError as exc:
             raise ValueError(f"campaign spec: {exc}") from None
+
+
+def sensor_model(value, seed: int):
+    """The SensorNoise of a ``sensors`` factor value (None for "none"), seeded ``seed``."""
+    from armftc.model.environment import SensorNoise, parse_sensor_noise
+    if value == "none" or value is None:
+        return None
+    if not isinstance(value, dict):
+        raise ValueError(f"expected \"none\" or a table of noise, rate, latency, got "
+                         f"{value!r}")
+    extra = [k for k in value if k not in ("noise", "rate", "latency")]
+    if extra:
+        raise ValueError(f"unknown key {extra[0]!r}; expected noise, rate, latency")
+    noise = value.get("noise", "none")
+    base = SensorNoise(sigma=(0.0,) * 8) if noise == "none" else parse_sensor_noise(
+        str(noise))
+    return dataclasses.replace(base, seed=int(seed), rate=value.get("rate", (None,) * 5),
+                               latency=value.get("latency", (0.0,) * 5))
 
 
 def _check_factor(key: str, values: list) -> None:
@@ -365,6 +402,16 @@ def _check_factor(key: str, values: list) -> None:
                 as_faults(v)
             except ValueError as exc:
                 raise ValueError(f"{where}: {exc}") from None
+    elif key == "sensors":
+        for v in values:
+            try:
+                sensor_model(v, 0)
+            except ValueError as exc:
+                raise ValueError(f"{where}: {exc}") from None
+    elif key == "command_latency":
+        for v in values:
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise ValueError(f"{where}: expected whole control periods >= 0, got {v!r}")
     elif key in ("roll_pitch_hold", "fault_aware"):
         for v in values:
             if not isinstance(v, bool):

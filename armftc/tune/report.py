@@ -253,7 +253,7 @@ def _record(rec, sets: dict, index: int, labels: list) -> None:
 
     from armftc.campaign.run import build_run
     from armftc.errors import SimulationDivergedError
-    from armftc.sim.runner import KeepResult, RunOptions, simulate
+    from armftc.sim.runner import KeepResult, simulate
     from armftc.viz.recording import TIMELINE
 
     colors = [(44, 160, 44), (150, 150, 150), (31, 119, 180), (214, 39, 40)]
@@ -265,7 +265,7 @@ def _record(rec, sets: dict, index: int, labels: list) -> None:
         try:       # a run that diverges is drawn up to its divergence
             simulate(setup.plant, setup.controller, setup.reference, spec.duration,
                      disturbance=setup.disturbance, eta0=setup.eta0, observers=[keep],
-                     run=RunOptions(control_dt=spec.control_dt, decimation=10))
+                     sensor_noise=setup.noise, run=setup.run_options(spec, decimation=10))
         except SimulationDivergedError:
             pass
         res = keep.result
