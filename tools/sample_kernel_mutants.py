@@ -32,9 +32,16 @@ function source is not run again: an interrupted or partial run (``--part I/N``)
 same command, and parts run on different days add up. ``--report`` prints the score of each
 function and every survivor, and exits 1 if a survivor is not explained in
 docs/mutation-equivalents.md (a line that starts with ``- `` and the survivor's name in
-backquotes). Each mutant compiles every kernel it runs afresh (about a minute of a core:
-numba's cache cannot tell which cached caller inlined the mutated function), so a mutant the
-tests kill costs 1 to 1.5 minutes of a core, a survivor 2.5 (the whole fast selection).
+backquotes).
+
+numba's on-disk cache cannot tell that a cached caller in another module compiled in the
+mutated function, so each worker compiles the engine once (``armftc-warmup``, into a snapshot)
+and each mutant starts from that snapshot less the cache files of the mutated module and of
+every engine module that imports it, directly or through ``kernels`` (``stale_modules``):
+those recompile with the mutant, the others load as they were compiled from the unmutated
+source (``--cold`` recompiles everything, the older way). A mutant of ``loop.py`` so
+recompiles about two thirds of the engine, one of ``lockstep.py`` a small part. A mutant the
+tests kill costs 1 to 1.5 minutes of a core cold, a survivor 2.5 (the whole fast selection).
 """
 
 from __future__ import annotations
@@ -208,11 +215,63 @@ def _order(durations: dict[str, float], kills: list[dict], rel: str, fn: str) ->
             "rank": {t: i for i, t in enumerate(sorted(durations, key=key))}}
 
 
-def _pytest(d: Path, timeout: float, order: dict | None = None, durations_out: Path | None = None):
+def stale_modules(rel: str) -> set[str]:
+    """The engine modules (by stem) whose cached machine code a mutant of ``rel`` makes
+    stale: the mutated module and every engine module that imports it, directly or through
+    another (``kernels`` re-exports four of them), by the import graph that
+    ``tools/architecture.py`` checks. A module that imports none of these cannot call the
+    mutated code, so its cached code is the unmutated source's."""
+    import architecture          # tools/, beside this file
+    files = sorted((ROOT / "armftc").rglob("*.py"))
+    modules = {architecture.module_name(f) for f in files}
+    engine = [f for f in files if f.parent == ROOT / "armftc" / "engine"]
+    graph = {f.stem: {m.rsplit(".", 1)[1] for m in architecture.imports_of(f, modules)
+                      if m.startswith("armftc.engine.")} for f in engine}
+    stale = {Path(rel).stem}
+    grown = True
+    while grown:
+        grown = False
+        for mod, deps in graph.items():
+            if mod not in stale and deps & stale:
+                stale.add(mod)
+                grown = True
+    return stale
+
+
+def _warm_cache(d: Path, env: dict) -> None:
+    """Compile the unmutated engine of the copy ``d`` into ``d/.numba-warm`` (the cache's
+    paths name the copy's directory, so each worker has its own)."""
+    env = dict(env, NUMBA_CACHE_DIR=str(d / ".numba-warm"))
+    r = subprocess.run([sys.executable, "-c", "from armftc.apps.warmup import cli; cli()"],
+                       cwd=d, env=env, capture_output=True, text=True)
+    if r.returncode != 0:
+        raise SystemExit(f"armftc-warmup failed in {d}: {r.stderr.strip()[-300:]}")
+
+
+def _seed_cache(d: Path, stale: set[str]) -> None:
+    """``d/.numba`` = the warm snapshot without the cache files of the ``stale`` modules."""
+    shutil.rmtree(d / ".numba", ignore_errors=True)
+    warm = d / ".numba-warm"
+    if not warm.is_dir():
+        return
+    shutil.copytree(warm, d / ".numba")
+    for f in (d / ".numba").rglob("*"):
+        if f.is_file() and f.name.split(".", 1)[0] in stale:
+            f.unlink()
+
+
+def _env(d: Path) -> dict:
     # bounds checking on: an index mutated past an array's end must not pass by reading or
     # writing the neighbouring buffer
-    env = dict(os.environ, PYTHONPATH=str(d), NUMBA_CACHE_DIR=str(d / ".numba"),
-               NUMBA_BOUNDSCHECK="1")
+    return dict(os.environ, PYTHONPATH=str(d), NUMBA_CACHE_DIR=str(d / ".numba"),
+                NUMBA_BOUNDSCHECK="1")
+
+
+def _pytest(d: Path, timeout: float, order: dict | None = None, durations_out: Path | None = None,
+            stale: set[str] | None = None):
+    """The fast selection in the copy ``d``; numba's cache seeded from the warm snapshot less
+    the ``stale`` modules (None: every kernel compiled afresh)."""
+    env = _env(d)
     env.pop("MUTANT_ORDER", None)
     env.pop("MUTANT_DURATIONS", None)
     if order is not None:
@@ -221,7 +280,10 @@ def _pytest(d: Path, timeout: float, order: dict | None = None, durations_out: P
     if durations_out is not None:
         env["MUTANT_DURATIONS"] = str(durations_out)
     (d / f"{_PLUGIN}.py").write_text(_PLUGIN_SRC)
-    shutil.rmtree(d / ".numba", ignore_errors=True)
+    if stale is None:
+        shutil.rmtree(d / ".numba", ignore_errors=True)
+    else:
+        _seed_cache(d, stale)
     return subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-m", "not slow",
                            "-p", "no:cacheprovider", "-p", _PLUGIN], cwd=d, env=env,
                           capture_output=True, text=True, timeout=timeout)
@@ -439,6 +501,8 @@ def main() -> int:
     ap.add_argument("--report", action="store_true", help="scores from the journal; run nothing")
     ap.add_argument("--rerun-survivors", action="store_true",
                     help="run the planned sites that survived again (after a test was added)")
+    ap.add_argument("--cold", action="store_true",
+                    help="compile every kernel afresh for each mutant (no warm cache)")
     args = ap.parse_args()
     files = [args.file] if args.file else args.files
     journal = Journal(args.journal)
@@ -481,6 +545,11 @@ def main() -> int:
         d.mkdir()
         _copy_repo(d)
         free.append(d)
+    if todo and not args.cold:
+        t0 = time.perf_counter()
+        with ThreadPoolExecutor(args.workers) as pool:
+            list(pool.map(lambda d: _warm_cache(d, _env(d)), free))
+        print(f"warm caches compiled ({time.perf_counter() - t0:.0f} s)", flush=True)
     lock = threading.Lock()
     timings = args.journal.with_suffix(".durations.json")
     if todo and not args.no_baseline:
@@ -508,7 +577,8 @@ def main() -> int:
             (d / rel).write_text(src)
             order = _order(durations, [e for e in journal.read() if e["killed"]], rel, fn)
             try:
-                r = _pytest(d, args.timeout, order)
+                r = _pytest(d, args.timeout, order,
+                            stale=None if args.cold else stale_modules(rel))
                 killed = r.returncode != 0
                 how = f"tests failed: {_first_failure(r.stdout)}" if killed else "survived"
             except subprocess.TimeoutExpired:

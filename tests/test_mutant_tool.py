@@ -1,0 +1,55 @@
+"""The kernel mutation tool's warm cache (``tools/sample_kernel_mutants.py``): a mutant must
+recompile every cached kernel that could have compiled the mutated code in (else a stale
+caller would fly the unmutated code and the mutant would falsely survive), and may keep the
+rest."""
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+TOOL = ROOT / "tools" / "sample_kernel_mutants.py"
+
+
+@pytest.fixture(scope="module")
+def tool():
+    import sys
+    sys.path.insert(0, str(TOOL.parent))      # the tool imports tools/architecture.py
+    try:
+        spec = importlib.util.spec_from_file_location("kernel_mutants_tool", TOOL)
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        yield mod
+    finally:
+        sys.path.remove(str(TOOL.parent))
+
+
+def test_a_mutant_recompiles_its_module_and_every_caller_above_it(tool):
+    # effects calls allocate, loop calls effects, lockstep calls loop: all recompile; the
+    # plant steps, the laws and the signals cannot reach the allocation
+    assert tool.stale_modules("armftc/engine/allocation.py") == {
+        "allocation", "effects", "loop", "lockstep"}
+    # signals is reached through kernels' re-export by everything that uses kernels
+    assert {"model4", "mujoco_step", "laws", "kernels", "effects", "loop", "lockstep"} \
+        <= tool.stale_modules("armftc/engine/signals.py")
+    assert tool.stale_modules("armftc/engine/packed.py") == {"packed", "lockstep"}
+    assert tool.stale_modules("armftc/engine/lockstep.py") == {"lockstep"}
+    assert "allocation" not in tool.stale_modules("armftc/engine/effects.py")
+
+
+def test_the_seeded_cache_keeps_only_the_modules_the_mutant_cannot_reach(tool, tmp_path):
+    warm = tmp_path / ".numba-warm" / "engine_0123"
+    warm.mkdir(parents=True)
+    names = ["loop.advance-10.py311.nbi", "loop.advance-10.py311.1.nbc",
+             "lockstep.hold_many-3.py311.nbi", "mujoco_step.drag-32.py311.nbi",
+             "mujoco_step.drag-32.py311.1.nbc", "laws.rise_law-80.py311.nbi"]
+    for n in names:
+        (warm / n).write_bytes(b"x")
+    (tmp_path / ".numba").mkdir()
+    (tmp_path / ".numba" / "left-from-the-last-mutant.nbi").write_bytes(b"y")
+    tool._seed_cache(tmp_path, {"loop", "lockstep"})
+    kept = sorted(p.name for p in (tmp_path / ".numba").rglob("*") if p.is_file())
+    assert kept == ["laws.rise_law-80.py311.nbi", "mujoco_step.drag-32.py311.1.nbc",
+                    "mujoco_step.drag-32.py311.nbi"]
+    assert sorted(p.name for p in warm.iterdir()) == sorted(names)   # the snapshot stays
