@@ -422,6 +422,26 @@ def test_the_shipped_specs_and_the_default_campaign_are_valid():
     assert default.n_runs == 60 and set(default.grid["controller"]) == {"known", "armftc", "rise"}
 
 
+def test_a_spec_citing_a_tunings_best_gains_flies_exactly_those_gains():
+    """A campaign that says which tuning its [gains.X] table came from (a comment
+    ``# results/<dir>/best_gains.toml`` above the table) holds those gains to the last digit:
+    a table pasted from an older search, or one gain left out, is caught here."""
+    import re
+    import tomllib
+
+    from armftc.controllers import read_gains_file
+    cited = 0
+    for p in sorted((ROOT / "scenarios" / "campaigns").glob("*.toml")):
+        text = p.read_text()
+        tables = tomllib.loads(text).get("gains", {})
+        for rel, name in re.findall(r"^# (results/\S+/best_gains\.toml).*\n\[gains\.(\w+)\]",
+                                    text, flags=re.M):
+            kept = read_gains_file(ROOT / rel)
+            assert tables[name] == kept[name], f"{p.name}: [gains.{name}] is not {rel}'s"
+            cited += 1
+    assert cited >= 6          # tuned_60.toml's three, testbed_bluerov2.toml's three
+
+
 def test_plot_axes_name_factors_in_words_and_units():
     """A stability map's axes read as a reader would write them, not as column names."""
     from armftc.campaign.spec import factor_label
