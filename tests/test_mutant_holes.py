@@ -102,6 +102,32 @@ def test_saturated_with_thrusters_is_every_commanded_axis_when_scaled():
     assert plant.saturated().tolist() == [False, False, False, False]
 
 
+def test_a_runs_saturation_counts_the_commanded_axes_of_every_scaled_step():
+    """The run's saturation_fraction with thrusters (the loop's online statistics): a
+    command held beyond what the thrusters give together is scaled at every step, so each
+    commanded axis, 1 N included, is saturated at the same share of the steps and the axis
+    commanded exactly 0 at none (a kernel that counted the axes with tau != 1 instead of
+    tau != 0 survived every other test)."""
+    import armftc
+
+    class Hold(armftc.Controller):
+        def __init__(self, tau):
+            self.tau = np.asarray(tau, dtype=float)
+
+        def __call__(self, t, state, ref):
+            return self.tau
+
+    plant, _ = make_vehicle_plant("simplified", options=PlantOptions(
+        vehicle=BLUE, actuators="thrusters"))
+    cap = plant.thrusters.capacity()
+    r = armftc.simulate(plant, Hold([0.9 * cap[0], 1.0, 0.0, 0.9 * cap[3]]),
+                        armftc.Constant((0.0, 0.0, 0.0, 0.0)), 0.1)
+    sat = np.asarray(r.metrics["saturation_fraction"])
+    assert plant.allocation_scale < 1.0
+    assert sat[0] >= 0.9 and sat[1] == sat[0] and sat[3] == sat[0]
+    assert sat[2] == 0.0
+
+
 @pytest.mark.parametrize("plant_name", ["simplified", "mujoco"])
 def test_allocation_scale_is_one_before_the_first_step(plant_name):
     """Nothing was scaled down before a step: the scale reads 1 on a new plant and after
