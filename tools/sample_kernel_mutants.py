@@ -49,6 +49,7 @@ from __future__ import annotations
 import argparse
 import ast
 import copy
+import functools
 import hashlib
 import json
 import os
@@ -215,7 +216,8 @@ def _order(durations: dict[str, float], kills: list[dict], rel: str, fn: str) ->
             "rank": {t: i for i, t in enumerate(sorted(durations, key=key))}}
 
 
-def stale_modules(rel: str) -> set[str]:
+@functools.lru_cache(maxsize=None)
+def stale_modules(rel: str) -> frozenset[str]:
     """The engine modules (by stem) whose cached machine code a mutant of ``rel`` makes
     stale: the mutated module and every engine module that imports it, directly or through
     another (``kernels`` re-exports four of them), by the import graph that
@@ -235,20 +237,20 @@ def stale_modules(rel: str) -> set[str]:
             if mod not in stale and deps & stale:
                 stale.add(mod)
                 grown = True
-    return stale
+    return frozenset(stale)
 
 
-def _warm_cache(d: Path, env: dict) -> None:
+def _warm_cache(d: Path) -> None:
     """Compile the unmutated engine of the copy ``d`` into ``d/.numba-warm`` (the cache's
     paths name the copy's directory, so each worker has its own)."""
-    env = dict(env, NUMBA_CACHE_DIR=str(d / ".numba-warm"))
+    env = dict(_env(d), NUMBA_CACHE_DIR=str(d / ".numba-warm"))
     r = subprocess.run([sys.executable, "-c", "from armftc.apps.warmup import cli; cli()"],
                        cwd=d, env=env, capture_output=True, text=True)
     if r.returncode != 0:
         raise SystemExit(f"armftc-warmup failed in {d}: {r.stderr.strip()[-300:]}")
 
 
-def _seed_cache(d: Path, stale: set[str]) -> None:
+def _seed_cache(d: Path, stale: frozenset[str]) -> None:
     """``d/.numba`` = the warm snapshot without the cache files of the ``stale`` modules."""
     shutil.rmtree(d / ".numba", ignore_errors=True)
     warm = d / ".numba-warm"
@@ -268,7 +270,7 @@ def _env(d: Path) -> dict:
 
 
 def _pytest(d: Path, timeout: float, order: dict | None = None, durations_out: Path | None = None,
-            stale: set[str] | None = None):
+            stale: frozenset[str] | None = None):
     """The fast selection in the copy ``d``; numba's cache seeded from the warm snapshot less
     the ``stale`` modules (None: every kernel compiled afresh)."""
     env = _env(d)
@@ -548,7 +550,7 @@ def main() -> int:
     if todo and not args.cold:
         t0 = time.perf_counter()
         with ThreadPoolExecutor(args.workers) as pool:
-            list(pool.map(lambda d: _warm_cache(d, _env(d)), free))
+            list(pool.map(_warm_cache, free))
         print(f"warm caches compiled ({time.perf_counter() - t0:.0f} s)", flush=True)
     lock = threading.Lock()
     timings = args.journal.with_suffix(".durations.json")
