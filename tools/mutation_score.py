@@ -31,8 +31,18 @@ def module_of(mutant: str) -> str:
 
 
 def read_results() -> dict[str, str]:
-    out = subprocess.run(["mutmut", "results", "--all", "true"], cwd=ROOT, check=True,
-                         capture_output=True, text=True).stdout
+    try:
+        out = subprocess.run(["mutmut", "results", "--all", "true"], cwd=ROOT, check=True,
+                             capture_output=True, text=True).stdout
+    except FileNotFoundError:
+        print("mutmut is not installed: pip install mutmut, then `mutmut run` in the "
+              "repository root", file=sys.stderr)
+        raise SystemExit(2) from None
+    except subprocess.CalledProcessError as exc:
+        detail = (exc.stderr or "").strip().splitlines()
+        print("`mutmut results` failed" + (f": {detail[-1]}" if detail else ""),
+              file=sys.stderr)
+        raise SystemExit(2) from None
     results = {}
     for line in out.splitlines():
         name, sep, status = line.strip().rpartition(": ")
