@@ -333,6 +333,15 @@ def test_a_users_compiled_controller_runs_in_the_compiled_loop():
     from armftc.sim.adapter import Fused
     assert Fused.build(armftc.make_plant("mujoco"), PD(), armftc.Helix()) is not None
     assert fast.metrics["rms_error"][1] < 1.0                 # it tracks
+    # its sliding variable lives at state[0:4] (CompiledController's default layout): the
+    # loop's online reaching time reads it there, as the array definition does
+    # (a threshold |s| crosses on the way: halfway between its first and its last value)
+    s_norm = np.linalg.norm(fast.s[:fast.n], axis=1)
+    threshold = 0.5 * float(s_norm[0] + s_norm[-1])
+    reach = _run("mujoco", PD(), 2.0, run=armftc.RunOptions(reach_threshold=threshold))
+    ref = compute_metrics(reach, wall_time=0.0, reach_threshold=threshold)
+    assert 0.0 < ref["reaching_time_s"] < 2.0
+    assert reach.metrics["reaching_time_s"] == ref["reaching_time_s"]
 
 
 @pytest.mark.parametrize("engine", ["auto", "python"])
