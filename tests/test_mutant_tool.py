@@ -53,3 +53,24 @@ def test_the_seeded_cache_keeps_only_the_modules_the_mutant_cannot_reach(tool, t
     assert kept == ["laws.rise_law-80.py311.nbi", "mujoco_step.drag-32.py311.1.nbc",
                     "mujoco_step.drag-32.py311.nbi"]
     assert sorted(p.name for p in warm.iterdir()) == sorted(names)   # the snapshot stays
+
+
+def test_a_test_that_runs_past_its_limit_ends_the_run_and_is_named(tool, tmp_path):
+    # a mutated loop that never ends must cost the per-test limit, not the whole run's, and
+    # be reported as killed by the test that hung; a quick test before it is unaffected
+    (tmp_path / "tests").mkdir()
+    (tmp_path / "tests" / "test_spin.py").write_text(
+        "import time\n\n"
+        "def test_quick():\n    time.sleep(0.01)\n\n"
+        "def test_spins():\n    while True:\n        time.sleep(0.05)\n")
+    r = tool._pytest(tmp_path, timeout=120.0, stale=frozenset(), test_timeout=2.0)
+    assert r.returncode == 124
+    assert tool._timed_out_test(tmp_path) == "tests/test_spin.py::test_spins"
+    assert "test_quick" not in (tool._timed_out_test(tmp_path) or "")
+    # without a limit the same selection minus the spinner passes, and nothing is named
+    (tmp_path / "tests" / "test_spin.py").write_text(
+        "import time\n\ndef test_quick():\n    time.sleep(0.01)\n")
+    r = tool._pytest(tmp_path, timeout=120.0, stale=frozenset(), test_timeout=2.0)
+    assert r.returncode == 0 and tool._timed_out_test(tmp_path) is None
+    assert tool._killer({"how": "test timed out: tests/a.py::b"}) == "tests/a.py::b"
+    assert tool._killer({"how": "tests failed: tests/a.py::b"}) == "tests/a.py::b"

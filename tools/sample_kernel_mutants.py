@@ -156,11 +156,36 @@ NEW_TESTS = ("tests/test_invariants.py", "tests/test_mutant_holes.py")
 _PLUGIN = "_kernel_mutant_order"
 _PLUGIN_SRC = '''"""Orders the tests (MUTANT_ORDER: JSON {"new": [test files], "rank": {nodeid: rank}}:
 the files in "new" last, in each group by rank, unranked ones after, in file order) and
-records each test's duration (MUTANT_DURATIONS: where to write {nodeid: seconds})."""
+records each test's duration (MUTANT_DURATIONS: where to write {nodeid: seconds}); with
+MUTANT_TEST_TIMEOUT (seconds), a test that runs longer ends the session at once with exit
+status 124, its node id written to the file MUTANT_TIMED_OUT (a watchdog thread: the
+kernels release the GIL, so it runs while a mutated loop spins)."""
 import json
 import os
+import threading
+
+import pytest
 
 _durations = {}
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    limit = float(os.environ.get("MUTANT_TEST_TIMEOUT", "0") or 0)
+    timer = None
+    if limit > 0:
+        def expire():
+            with open(os.environ["MUTANT_TIMED_OUT"], "w") as f:
+                f.write(item.nodeid)
+            os._exit(124)
+        timer = threading.Timer(limit, expire)
+        timer.daemon = True
+        timer.start()
+    try:
+        yield
+    finally:
+        if timer is not None:
+            timer.cancel()
 
 
 def pytest_collection_modifyitems(session, config, items):
@@ -187,6 +212,12 @@ def pytest_sessionfinish(session, exitstatus):
 '''
 
 
+def _timed_out_test(d: Path) -> str | None:
+    """The test the plugin's watchdog stopped in the last run in the copy ``d``, or None."""
+    f = d / ".timed_out"
+    return (f.read_text().strip() or None) if f.is_file() else None
+
+
 def _is_new(nodeid: str) -> bool:
     return nodeid.split("::", 1)[0] in NEW_TESTS
 
@@ -198,7 +229,7 @@ def _order(durations: dict[str, float], kills: list[dict], rel: str, fn: str) ->
     unmutated run's seconds of each test; empty: file order)."""
     weight = defaultdict(float)            # test -> how much its past kills say
     for e in kills:
-        test = e["how"].removeprefix("tests failed: ")
+        test = _killer(e)
         weight[test] += 100.0 if (e["file"], e["function"]) == (rel, fn) else \
             10.0 if e["file"] == rel else 1.0
     files = defaultdict(lambda: [0.0, 0.0])  # file -> [kill weight, seconds]
@@ -270,12 +301,18 @@ def _env(d: Path) -> dict:
 
 
 def _pytest(d: Path, timeout: float, order: dict | None = None, durations_out: Path | None = None,
-            stale: frozenset[str] | None = None):
+            stale: frozenset[str] | None = None, test_timeout: float = 0.0):
     """The fast selection in the copy ``d``; numba's cache seeded from the warm snapshot less
-    the ``stale`` modules (None: every kernel compiled afresh)."""
+    the ``stale`` modules (None: every kernel compiled afresh); ``test_timeout`` > 0: a
+    single test running longer ends the run (exit status 124, the plugin names it)."""
     env = _env(d)
     env.pop("MUTANT_ORDER", None)
     env.pop("MUTANT_DURATIONS", None)
+    env.pop("MUTANT_TEST_TIMEOUT", None)
+    (d / ".timed_out").unlink(missing_ok=True)
+    if test_timeout > 0:
+        env["MUTANT_TEST_TIMEOUT"] = repr(float(test_timeout))
+        env["MUTANT_TIMED_OUT"] = str(d / ".timed_out")
     if order is not None:
         (d / ".order.json").write_text(json.dumps(order))
         env["MUTANT_ORDER"] = str(d / ".order.json")
@@ -417,8 +454,13 @@ def _explained() -> set[str]:
     return names
 
 
+def _killer(e: dict) -> str:
+    """The test that killed the journal entry ``e`` (its "how" without the prefix)."""
+    return e["how"].removeprefix("tests failed: ").removeprefix("test timed out: ")
+
+
 def _killed_by_older(e: dict) -> bool:
-    return e["killed"] and not _is_new(e["how"].removeprefix("tests failed: "))
+    return e["killed"] and not _is_new(_killer(e))
 
 
 def report(journal: Journal, files) -> int:
@@ -494,7 +536,12 @@ def main() -> int:
     ap.add_argument("--part", default=None, metavar="I/N",
                     help="run only the I-th of N equal parts of the list")
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--timeout", type=float, default=600.0)
+    ap.add_argument("--timeout", type=float, default=600.0,
+                    help="seconds a mutant's whole run may take (then: killed, timed out)")
+    ap.add_argument("--test-timeout", type=float, default=300.0,
+                    help="seconds one test may take (a mutated loop that never ends: "
+                         "killed by that test); 0: no limit (the longest unmutated test "
+                         "takes about 40 s, a first compile of the loop about 100 s)")
     ap.add_argument("--journal", type=Path, default=ROOT / "tools" / "kernel_mutants.jsonl",
                     help="results so far (committed, so that a later session goes on)")
     ap.add_argument("--list", action="store_true", help="print the plan; run nothing")
@@ -580,9 +627,12 @@ def main() -> int:
             order = _order(durations, [e for e in journal.read() if e["killed"]], rel, fn)
             try:
                 r = _pytest(d, args.timeout, order,
-                            stale=None if args.cold else stale_modules(rel))
+                            stale=None if args.cold else stale_modules(rel),
+                            test_timeout=args.test_timeout)
                 killed = r.returncode != 0
-                how = f"tests failed: {_first_failure(r.stdout)}" if killed else "survived"
+                hung = _timed_out_test(d) if r.returncode == 124 else None
+                how = (f"test timed out: {hung}" if hung else
+                       f"tests failed: {_first_failure(r.stdout)}" if killed else "survived")
             except subprocess.TimeoutExpired:
                 killed, how = True, "timed out"
             (d / rel).write_text(text)
