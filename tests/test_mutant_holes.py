@@ -647,3 +647,17 @@ def test_the_bluerov2_preset_is_the_published_vehicle():
     assert p.mass * p.gravity - p.buoyancy == pytest.approx(0.98, abs=0.005)
     th = Thrusters.from_vehicle(Vehicle.preset(BLUE))
     np.testing.assert_allclose(p.tau_max, th.capacity(), rtol=1e-9)
+
+
+def test_dead_reckoning_without_a_control_period_is_refused():
+    # kernel mutant loop.py:navigation_arrays control_dt's default 0.0 -> 1.0: dead reckoning
+    # would then integrate at 1 s steps whatever the control rate; the caller must say it
+    from armftc.engine.layout import NAV_DR, NAV_DT
+    from armftc.engine.loop import navigation_arrays
+    with pytest.raises(ValueError, match="control period"):
+        navigation_arrays(dead_reckoning=True)
+    with pytest.raises(ValueError, match="control period"):
+        navigation_arrays(dead_reckoning=True, control_dt=-0.01)
+    nav, _, _ = navigation_arrays(dead_reckoning=True, control_dt=0.02)
+    assert nav[NAV_DR] == 1.0 and nav[NAV_DT] == 0.02
+    assert navigation_arrays()[0][NAV_DR] == 0.0
