@@ -51,12 +51,17 @@ def _run(name="simplified", noise=None, latency=0, engine="auto", controller="kn
     return r, law
 
 
+MIXED = ({"position": 2.0, "depth": 10.0, "heading": 25.0, "velocity": 5.0, "yaw_rate": 50.0},
+         {"position": 0.3, "depth": 0.05, "heading": 0.0, "velocity": 0.12, "yaw_rate": 0.02})
+# every channel at half the control rate and on time: no channel is at the control's own
+# period, none late (the case that a "timed at all?" test keyed to period 1 must not miss)
+UNIFORM = ({c: 50.0 for c in MIXED[0]}, {c: 0.0 for c in MIXED[0]})
+
+
+@pytest.mark.parametrize("timing", [MIXED, UNIFORM], ids=["mixed", "all-at-half-rate"])
 @pytest.mark.parametrize("name", ["simplified", "mujoco"])
-def test_each_channel_holds_the_state_of_its_last_arrived_update(name):
-    rates = {"position": 2.0, "depth": 10.0, "heading": 25.0, "velocity": 5.0,
-             "yaw_rate": 50.0}
-    lat = {"position": 0.3, "depth": 0.05, "heading": 0.0, "velocity": 0.12,
-           "yaw_rate": 0.02}
+def test_each_channel_holds_the_state_of_its_last_arrived_update(name, timing):
+    rates, lat = timing
     noise = SensorNoise(sigma=QUIET, rate=rates, latency=lat)
     truth, _ = _run(name, controller="recorder")
     r, law = _run(name, noise, controller="recorder")
