@@ -316,6 +316,40 @@ class _Diverging(CompiledController):
         super().__init__(law_params=[t_nan], state_size=4)
 
 
+@numba.njit
+def _shape_probe(t, eta, eta_dot, nu, ref_eta, ref_dot, ref_ddot, tau_max, params, state, tau):
+    """A PD law that stops the run with status 7 unless every vector it is handed has the
+    documented shape (4,) (armftc.controllers.compiled: a law may loop over them)."""
+    if (eta.shape[0] != 4 or eta_dot.shape[0] != 4 or nu.shape[0] != 4
+            or ref_eta.shape[0] != 4 or ref_dot.shape[0] != 4 or ref_ddot.shape[0] != 4
+            or tau_max.shape[0] != 4 or tau.shape[0] != 4):
+        return 7
+    for i in range(eta.shape[0]):
+        state[i] = (ref_dot[i] - eta_dot[i]) + 2.0 * (ref_eta[i] - eta[i])
+        tau[i] = 20.0 * state[i] + 0.0 * ref_ddot[i] + 0.0 * nu[i]
+    return 0
+
+
+class _ShapeProbe(CompiledController):
+    name = "shape-probe"
+    law = staticmethod(_shape_probe)
+
+    def __init__(self):
+        super().__init__(law_params=[0.0], state_size=4)
+
+
+@pytest.mark.parametrize("noise", [False, True], ids=["true-state", "sensor-noise"])
+@pytest.mark.parametrize("plant", ["simplified", "mujoco"])
+def test_a_compiled_law_is_handed_four_vectors(plant, noise):
+    """The compiled loop hands a law views of its scratch: each must be exactly the four
+    values the interface documents (a view cut longer would show a law that loops over
+    its arguments the next quantities in the scratch), with and without sensor noise
+    (which hands the law other views)."""
+    kw = {"sensor_noise": armftc.SensorNoise(seed=3)} if noise else {}
+    r = _run(plant, _ShapeProbe(), 0.2, **kw)
+    assert r.n == 200 and np.all(np.isfinite(r.tau_cmd))
+
+
 def _pd():
     sys.path.insert(0, str(ROOT))
     from examples.pd_controller import PD
