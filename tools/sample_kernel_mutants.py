@@ -549,7 +549,8 @@ def main() -> int:
                     help="skip the check that the unmutated copy passes")
     ap.add_argument("--report", action="store_true", help="scores from the journal; run nothing")
     ap.add_argument("--rerun-survivors", action="store_true",
-                    help="run the planned sites that survived again (after a test was added)")
+                    help="run the planned sites that survived again (after a test was added), "
+                         "less those docs/mutation-equivalents.md explains")
     ap.add_argument("--cold", action="store_true",
                     help="compile every kernel afresh for each mutant (no warm cache)")
     args = ap.parse_args()
@@ -578,7 +579,10 @@ def main() -> int:
             raise SystemExit(f"--part: expected I/N with 1 <= I <= N, got {args.part}")
         plan = plan[i - 1::n]
     latest = {_key(e): e for e in journal.read()}
-    done = {k for k, e in latest.items() if e["killed"] or not args.rerun_survivors}
+    # a survivor explained as equivalent in docs/mutation-equivalents.md is not run again
+    explained = _explained() if args.rerun_survivors else set()
+    done = {k for k, e in latest.items() if e["killed"] or not args.rerun_survivors
+            or site_name(e["file"], e["function"], e["what"]) in explained}
     todo = [p for p in plan if (p[4], p[5], p[6]) not in done]
     print(f"{len(plan)} mutants planned in {len(files)} files, {len(plan) - len(todo)} already "
           f"in {args.journal}, {len(todo)} to run", flush=True)
