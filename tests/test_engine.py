@@ -326,7 +326,7 @@ def _shape_probe(t, eta, eta_dot, nu, ref_eta, ref_dot, ref_ddot, tau_max, param
         return 7
     for i in range(eta.shape[0]):
         state[i] = (ref_dot[i] - eta_dot[i]) + 2.0 * (ref_eta[i] - eta[i])
-        tau[i] = 20.0 * state[i] + 0.0 * ref_ddot[i] + 0.0 * nu[i]
+        tau[i] = 20.0 * state[i]
     return 0
 
 
