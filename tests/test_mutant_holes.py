@@ -128,6 +128,30 @@ def test_a_runs_saturation_counts_the_commanded_axes_of_every_scaled_step():
     assert sat[2] == 0.0
 
 
+def test_the_4dof_plants_hold_asks_and_gets_no_roll_or_pitch_moment():
+    """The 4-DOF plant never rolls or pitches (roll = pitch = p = q = 0), so the roll and
+    pitch hold asks its thrusters for K = M = 0 and they deliver none: the set-points' and
+    the lagging thrusts' wrench have no roll or pitch moment at any step, achievable or
+    scaled down, while X, Y, Z and N follow the command. (A plant step handing the hold a
+    nonzero roll, pitch or rate survived every other test.)"""
+    plant, _ = make_vehicle_plant("simplified", options=PlantOptions(
+        vehicle=BLUE, actuators="thrusters", hold=(20.0, 5.0)))
+    th = plant.thrusters
+    cap = th.capacity()
+    scales = []
+    for k in range(400):
+        f = 0.3 if k < 200 else 1.5                          # achievable, then scaled
+        tau = f * cap * np.array([0.6, -0.4, 0.5, 0.3])
+        plant.step(tau)
+        scales.append(plant.allocation_scale)
+        want = th.B @ plant.thrust_setpoint
+        np.testing.assert_allclose(want[[3, 4]], 0.0, atol=1e-9)
+        np.testing.assert_allclose(plant.wrench_achieved[[3, 4]], 0.0, atol=1e-9)
+        if scales[-1] == 1.0:
+            np.testing.assert_allclose(want[[0, 1, 2, 5]], tau, rtol=1e-9, atol=1e-9)
+    assert scales[0] == 1.0 and max(scales[200:]) < 1.0
+
+
 @pytest.mark.parametrize("plant_name", ["simplified", "mujoco"])
 def test_allocation_scale_is_one_before_the_first_step(plant_name):
     """Nothing was scaled down before a step: the scale reads 1 on a new plant and after
