@@ -499,6 +499,37 @@ def test_thrusters_with_different_lags_are_rejected(tmp_path):
         Thrusters.from_vehicle(v)
 
 
+@pytest.mark.parametrize("tc", ["0", "1.5e-15", "0.02"])
+def test_the_4dof_plants_lag_is_mujocos_filterexact_at_any_time_constant(tmp_path, tc):
+    """MuJoCo's filterexact lag takes the time constant at least mjMINVAL (1e-15 s), so a
+    model with no lag (0) or a near-zero one has its thrust at the clamped set-point within
+    the step; the 4-DOF plant's own lag must give MuJoCo's thrusts bit for bit at any time
+    constant, as it does at the BlueROV2's 0.1 s."""
+    from armftc.plants.mujoco import MujocoPlant
+    from armftc.plants.simplified import SimplifiedPlant
+
+    def edit(name, text):
+        return text.replace('dynprm="0.1"', f'dynprm="{tc}"') \
+            if name == "bluerov2_actuators.xml" else text
+    v = Vehicle.load(_models_copy(tmp_path, edit), params=preset(BLUE).params)
+    th = Thrusters.from_vehicle(v)
+    assert th.time_constant == float(tc)
+    mj = MujocoPlant(vehicle=v, thrusters=th)
+    sp = SimplifiedPlant(v.params, thrusters=th)
+    mj.reset()
+    sp.reset()
+    rng = np.random.default_rng(3)
+    cap = th.capacity()
+    for k in range(60):
+        tau = rng.uniform(-1.3, 1.3, 4) * cap
+        mj.step(tau)
+        sp.step(tau)
+        np.testing.assert_array_equal(mj.thrust, sp.thrust)
+        if float(tc) < 1e-3:                # no lag to speak of: the set-point itself
+            np.testing.assert_allclose(sp.thrust, sp.thrust_setpoint, rtol=1e-12,
+                                       atol=1e-12)
+
+
 def test_a_python_disturbance_with_thrusters_alone_is_refused():
     """The Python-disturbance path of the RK4 plant has neither thrusters nor a current:
     either one alone is refused (not silently run on the ideal actuator)."""
