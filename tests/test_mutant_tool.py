@@ -74,3 +74,19 @@ def test_a_test_that_runs_past_its_limit_ends_the_run_and_is_named(tool, tmp_pat
     assert r.returncode == 0 and tool._timed_out_test(tmp_path) is None
     assert tool._killer({"how": "test timed out: tests/a.py::b"}) == "tests/a.py::b"
     assert tool._killer({"how": "tests failed: tests/a.py::b"}) == "tests/a.py::b"
+
+
+@pytest.mark.parametrize("new_first", [False, True])
+def test_the_new_tests_run_last_unless_a_survivor_is_run_again(tool, tmp_path, new_first):
+    # the first failure names the test that ran first: the older file's (the score before
+    # the new tests is read off it), or for a survivor run again the new file's, since the
+    # older tests have already let it pass
+    (tmp_path / "tests").mkdir()
+    for name in ("test_aaa_older.py", "test_mutant_holes.py"):
+        (tmp_path / "tests" / name).write_text("def test_fails():\n    assert False\n")
+    assert "tests/test_mutant_holes.py" in tool.NEW_TESTS
+    order = tool._order({}, [], "armftc/engine/effects.py", "sense", new_first=new_first)
+    r = tool._pytest(tmp_path, timeout=120.0, order=order, stale=frozenset())
+    assert r.returncode == 1
+    first = "tests/test_mutant_holes.py" if new_first else "tests/test_aaa_older.py"
+    assert tool._first_failure(r.stdout) == first + "::test_fails"

@@ -194,9 +194,10 @@ def pytest_collection_modifyitems(session, config, items):
         with open(path) as f:
             order = json.load(f)
         rank, new = order["rank"], tuple(order["new"])
+        first = bool(order.get("new_first", False))
         big = float(len(rank) + 1)
         index = {id(it): i for i, it in enumerate(items)}
-        items[:] = sorted(items, key=lambda it: (it.nodeid.split("::", 1)[0] in new,
+        items[:] = sorted(items, key=lambda it: ((it.nodeid.split("::", 1)[0] in new) != first,
                                                  rank.get(it.nodeid, big), index[id(it)]))
 
 
@@ -222,11 +223,13 @@ def _is_new(nodeid: str) -> bool:
     return nodeid.split("::", 1)[0] in NEW_TESTS
 
 
-def _order(durations: dict[str, float], kills: list[dict], rel: str, fn: str) -> dict:
-    """The plugin's order for a mutant of ``fn`` in ``rel``: older tests before NEW_TESTS;
-    in each, the files whose tests killed mutants of this function (then of this file)
-    first, and in each file its killers first, then the quickest first (``durations``: the
-    unmutated run's seconds of each test; empty: file order)."""
+def _order(durations: dict[str, float], kills: list[dict], rel: str, fn: str,
+           new_first: bool = False) -> dict:
+    """The plugin's order for a mutant of ``fn`` in ``rel``: older tests before NEW_TESTS
+    (``new_first``: after them, for a survivor run again, which the older tests have already
+    failed to kill); in each, the files whose tests killed mutants of this function (then of
+    this file) first, and in each file its killers first, then the quickest first
+    (``durations``: the unmutated run's seconds of each test; empty: file order)."""
     weight = defaultdict(float)            # test -> how much its past kills say
     for e in kills:
         test = _killer(e)
@@ -243,7 +246,7 @@ def _order(durations: dict[str, float], kills: list[dict], rel: str, fn: str) ->
         w, sec = files[name]
         return (_is_new(test), -w, sec, name, -weight.get(test, 0.0), durations[test])
 
-    return {"new": list(NEW_TESTS),
+    return {"new": list(NEW_TESTS), "new_first": bool(new_first),
             "rank": {t: i for i, t in enumerate(sorted(durations, key=key))}}
 
 
@@ -628,7 +631,10 @@ def main() -> int:
         try:
             src, what = _mutate(tree, k)
             (d / rel).write_text(src)
-            order = _order(durations, [e for e in journal.read() if e["killed"]], rel, fn)
+            # a survivor run again: the older tests let it pass already, the new ones first
+            again = args.rerun_survivors and (fn, fn_sha, local) in latest
+            order = _order(durations, [e for e in journal.read() if e["killed"]], rel, fn,
+                           new_first=again)
             try:
                 r = _pytest(d, args.timeout, order,
                             stale=None if args.cold else stale_modules(rel),
@@ -642,7 +648,7 @@ def main() -> int:
             (d / rel).write_text(text)
             entry = {"file": rel, "function": fn, "fn_sha": fn_sha, "local": local, "site": k,
                      "what": what,
-                     "killed": killed, "how": how, "older_first": True,
+                     "killed": killed, "how": how, "older_first": not again,
                      "seconds": round(time.perf_counter() - t0, 1)}
             journal.append(entry)
             return entry
