@@ -144,11 +144,11 @@ def test_the_4dof_plants_hold_asks_and_gets_no_roll_or_pitch_moment():
         tau = f * cap * np.array([0.6, -0.4, 0.5, 0.3])
         plant.step(tau)
         scales.append(plant.allocation_scale)
-        want = th.B @ plant.thrust_setpoint
-        np.testing.assert_allclose(want[[3, 4]], 0.0, atol=1e-9)
+        asked = th.B @ plant.thrust_setpoint
+        np.testing.assert_allclose(asked[[3, 4]], 0.0, atol=1e-9)
         np.testing.assert_allclose(plant.wrench_achieved[[3, 4]], 0.0, atol=1e-9)
         if scales[-1] == 1.0:
-            np.testing.assert_allclose(want[[0, 1, 2, 5]], tau, rtol=1e-9, atol=1e-9)
+            np.testing.assert_allclose(asked[[0, 1, 2, 5]], tau, rtol=1e-9, atol=1e-9)
     assert scales[0] == 1.0 and max(scales[200:]) < 1.0
 
 

@@ -226,8 +226,8 @@ def _is_new(nodeid: str) -> bool:
 def _order(durations: dict[str, float], kills: list[dict], rel: str, fn: str,
            new_first: bool = False) -> dict:
     """The plugin's order for a mutant of ``fn`` in ``rel``: older tests before NEW_TESTS
-    (``new_first``: after them, for a survivor run again, which the older tests have already
-    failed to kill); in each, the files whose tests killed mutants of this function (then of
+    (with ``new_first``, NEW_TESTS before the older ones: for a survivor run again, which
+    the older tests have already let pass); in each, the files whose tests killed mutants of this function (then of
     this file) first, and in each file its killers first, then the quickest first
     (``durations``: the unmutated run's seconds of each test; empty: file order)."""
     weight = defaultdict(float)            # test -> how much its past kills say
