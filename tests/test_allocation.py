@@ -514,3 +514,20 @@ def test_compiled_kernel_does_not_allocate(a6):
                            _wrenches(a6))
     assert compiled["jit"]
     assert compiled["allocs"][0] == compiled["allocs"][1]
+
+
+def test_one_thruster_per_axis_is_the_box_itself():
+    """B = I (one thruster along each axis; its largest singular value is exactly 1): the
+    attainable set is the box, so a wrench inside it is its own thrust and one outside is
+    scaled along its direction to the box's face (s = the largest |w_k| / limit ratio,
+    less the relative 1e-12 shrink)."""
+    lo, hi = np.array([-2.0, -1.0, -3.0]), np.array([1.0, 4.0, 2.0])
+    al = build_allocation(np.eye(3), lo, hi)
+    w = np.array([0.5, -0.5, 1.5])
+    u, s = al.solve(w)
+    assert s == 1.0
+    np.testing.assert_allclose(u, w, atol=1e-12)
+    w = np.array([3.0, 2.0, -1.0])                      # 3 / hi_x = 3 is the binding ratio
+    u, s = al.solve(w)
+    np.testing.assert_allclose(s, 1.0 / 3.0, rtol=1e-11)
+    np.testing.assert_allclose(u, s * w, atol=1e-12)
