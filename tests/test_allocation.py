@@ -519,8 +519,8 @@ def test_compiled_kernel_does_not_allocate(a6):
 def test_one_thruster_per_axis_is_the_box_itself():
     """B = I (one thruster along each axis; its largest singular value is exactly 1): the
     attainable set is the box, so a wrench inside it is its own thrust and one outside is
-    scaled along its direction to the box's face (s = the largest |w_k| / limit ratio,
-    less the relative 1e-12 shrink)."""
+    scaled along its direction to the box's face (s = 1 / the largest ratio of w_k to its
+    limit, less the relative 1e-12 shrink)."""
     lo, hi = np.array([-2.0, -1.0, -3.0]), np.array([1.0, 4.0, 2.0])
     al = build_allocation(np.eye(3), lo, hi)
     w = np.array([0.5, -0.5, 1.5])
