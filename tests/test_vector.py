@@ -170,7 +170,7 @@ def test_a_vector_controller_alone_is_the_same_vehicle_as_in_the_batch():
 
     class Probe(VectorPD):
         def __call__(self, t, states, references):
-            if t == 0.0 and states.eta.shape[0] == 1:
+            if t == 0.0:         # the batch's probe only: the one flown alone is another
                 seen["rpy"], seen["nu6"] = states.rpy.copy(), states.nu6.copy()
             return super().__call__(t, states, references)
 
@@ -178,11 +178,59 @@ def test_a_vector_controller_alone_is_the_same_vehicle_as_in_the_batch():
     nu0 = (0.3, -0.2, 0.1, 0.05, -0.04, 0.2)
     batch = simulate_batch("mujoco", [BatchRun(Probe(), params=p, eta0=eta0, nu0=nu0)], 0.3)
     plant = armftc.make_plant("mujoco", p)
-    alone = armftc.simulate(plant, Probe(), armftc.Helix(), 0.3, eta0=eta0, nu0=nu0)
+    alone = armftc.simulate(plant, VectorPD(), armftc.Helix(), 0.3, eta0=eta0, nu0=nu0)
     _same(batch.results[0], alone)
     plant.reset(eta=eta0, nu=nu0)
     np.testing.assert_allclose(seen["nu6"][0], nu0, atol=1e-12)
     np.testing.assert_array_equal(seen["rpy"][0], plant.rpy)
+
+
+@pytest.mark.parametrize("plant", ["simplified", "mujoco-4dof", "mujoco"])
+def test_the_read_out_holds_the_true_state_of_each_step_beside_what_is_seen(plant):
+    """With sensor noise on, each control step's row of the engine's read-out holds that
+    vehicle's true pose, pose rate, 4-DOF velocity J(psi)^-1 eta_dot, roll-pitch-yaw and
+    6-DOF body velocity (p = q = 0 on the 4-DOF plants): the result's rows at that step. The seen
+    columns are the noisy ones and differ. A true column copied from the wrong slot (the
+    attitude written over the velocity, a velocity read backwards) fails it; the vehicle is
+    started rolling and pitching so that every column moves."""
+    from armftc.engine import lockstep as LS
+    from armftc.model.environment import SensorNoise
+
+    vehicles = _vehicles(2)
+    nu0 = (0.3, -0.2, 0.1, 0.2, -0.3, 0.2) if plant == "mujoco" else (0.3, -0.2, 0.1, 0.2)
+    plants = []
+    for p, eta0 in vehicles:
+        plants.append(armftc.make_plant(plant, p))
+        plants[-1].reset(eta=eta0, nu=nu0)
+    noise = [SensorNoise(sigma=(0.02,) * 4 + (0.01,) * 4, seed=s) for s in (7, 8)]
+    engine = Lockstep(plants, [armftc.Helix()] * 2, 0.2, sensor_noise=noise)
+    rows = []
+
+    class Probe(VectorPD):
+        def __call__(self, t, states, references):
+            rows.append((engine.obs.copy(), states.eta.copy()))
+            return super().__call__(t, states, references)
+
+    results = fly(engine, Probe())
+    assert len(rows) == results[0].n == 200
+    for i, r in enumerate(results):
+        nu6 = r.nu if r.nu.shape[1] == 6 else np.insert(r.nu, [3, 3], 0.0, axis=1)
+        for k, (o, seen) in enumerate(rows):
+            got = o[i]
+            np.testing.assert_array_equal(got[LS.O_ETA:LS.O_ETA + 4], r.eta[k])
+            np.testing.assert_array_equal(got[LS.O_ETA_DOT:LS.O_ETA_DOT + 4], r.eta_dot[k])
+            # the 4-DOF velocity is J(psi)^-1 eta_dot (the body velocity where roll and
+            # pitch are zero), here from the result's rows: round-off apart
+            (xd, yd, zd, rd), psi = r.eta_dot[k], r.eta[k, 3]
+            nu4 = (np.cos(psi) * xd + np.sin(psi) * yd, np.cos(psi) * yd - np.sin(psi) * xd,
+                   zd, rd)
+            np.testing.assert_allclose(got[LS.O_NU4:LS.O_NU4 + 4], nu4, rtol=0, atol=1e-12)
+            np.testing.assert_array_equal(got[LS.O_RPY:LS.O_RPY + 3], r.rpy[k])
+            np.testing.assert_allclose(got[LS.O_NU6:LS.O_NU6 + 6], nu6[k], rtol=0, atol=1e-12)
+            np.testing.assert_array_equal(got[LS.O_SEEN_ETA:LS.O_SEEN_ETA + 4], seen[i])
+            assert np.all(seen[i] != r.eta[k])
+        if plant == "mujoco":     # roll, pitch and their rates moved
+            assert np.all(np.abs(r.rpy[-1, :2]) > 0.01) and np.all(r.nu[-1, 3:5] != 0)
 
 
 def test_a_batch_mixes_vector_and_per_vehicle_controllers():
