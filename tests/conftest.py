@@ -1,6 +1,39 @@
 """Shared test fixtures."""
 
+import os
+
 import pytest
+
+if os.environ.get("MUTANT_UNDER_TEST"):
+    # mutmut runs the tests once in its own process, then forks a child per mutant: torch's
+    # OpenMP team does not survive a fork (the child waits at its barrier until mutmut's
+    # timeout, which would count a hang as a kill), so under mutmut torch gets no team
+    try:
+        import torch
+    except ImportError:
+        pass
+    else:
+        torch.set_num_threads(1)
+
+    def _forgive_rerun_the_fork():
+        # the recordings the parent's tests left make rr.init in a forked child raise "Fork
+        # detected during flush" (Rerun 0.46, in the cleanup of the parent's orphans), which
+        # would count every mutant whose tests record as killed: the child skips that cleanup
+        try:
+            from rerun import bindings
+        except ImportError:
+            return
+        flush = bindings.flush_and_cleanup_orphaned_recordings
+
+        def guarded():
+            try:
+                flush()
+            except RuntimeError as exc:
+                if "Fork detected" not in str(exc):
+                    raise
+        bindings.flush_and_cleanup_orphaned_recordings = guarded
+
+    os.register_at_fork(after_in_child=_forgive_rerun_the_fork)
 
 
 @pytest.fixture

@@ -233,3 +233,69 @@ def test_a_wrong_action_shape_is_a_value_error():
     one.reset(seed=0)
     with pytest.raises(ValueError, match=r"action: expected shape \(4,\)"):
         one.step(np.zeros(3))
+
+
+def test_a_policy_commands_its_tasks_scale_of_its_vehicles_limits_held_for_its_period(
+        tmp_path):
+    """A saved policy called directly on two vehicles' states: its command is the SB3
+    model's deterministic action on the task's observation, times the task's residual
+    scale (1 without a residual) times its vehicle's tau_max, held until one task period
+    has passed; a task file without the optional keys gets TaskOptions' defaults (the
+    paper's vehicle, scale 0.25, 20 Hz). Two loads of one file share a batch; another
+    file does not."""
+    pytest.importorskip("stable_baselines3")
+    import json
+
+    import torch
+    from stable_baselines3 import PPO
+
+    from armftc.controllers.vector import VectorState, observation
+    from armftc.envs.helix import TaskOptions
+    from armftc.envs.sb3 import SB3VecEnv
+    from armftc.model.references import ReferenceSample
+    from armftc.vehicles.presets import preset
+
+    torch.manual_seed(5)
+    model = PPO("MlpPolicy", SB3VecEnv(1, plant="simplified", episode_s=1.0), n_steps=64,
+                batch_size=64, seed=5, device="cpu", policy_kwargs={"net_arch": [8]})
+    torch.nn.init.normal_(model.policy.action_net.weight, std=1.0)    # some actions clip
+    model.save(str(tmp_path / "pi.zip"))
+    rng = np.random.default_rng(0)
+
+    def sample():
+        return (VectorState(*(rng.normal(size=(2, w)) for w in (4, 4, 4, 3, 6))),
+                ReferenceSample(*(rng.normal(size=(2, 4)) for _ in range(3))))
+
+    defaults = TaskOptions()
+    cases = [({"residual": None, "control_dt": 0.04, "vehicle": "bluerov2-heavy",
+               "residual_scale": 0.4}, 1.0, 0.04, "bluerov2-heavy"),
+             ({"residual": "known", "control_dt": 0.04, "residual_scale": 0.4}, 0.4, 0.04,
+              "paper"),
+             ({"residual": "known"}, defaults.residual_scale, defaults.control_dt,
+              defaults.vehicle)]
+    for i, (task, scale, period, vehicle) in enumerate(cases):
+        path = tmp_path / f"p{i}.zip"
+        path.write_bytes((tmp_path / "pi.zip").read_bytes())
+        path.with_suffix(".json").write_text(json.dumps(task))
+        policy = make_controller(str(path))
+        assert policy.name == f"policy:p{i}"
+        tau_max = np.asarray(preset(vehicle).params.tau_max_array, dtype=float)
+        clipped = inside = False
+        for t0 in (0.0, 0.2):
+            st, refs = sample()
+            a, _ = model.predict(observation(st, refs), deterministic=True)
+            a = a.astype(np.float64)
+            clipped |= bool(np.any(np.abs(a) == 1.0))
+            inside |= bool(np.any(np.abs(a) < 1.0))
+            u = policy(t0, st, refs)
+            np.testing.assert_array_equal(u, a * scale * tau_max)
+            held = policy(t0 + period - 2e-9, *sample())
+            np.testing.assert_array_equal(held, u)
+            st2, refs2 = sample()
+            a2, _ = model.predict(observation(st2, refs2), deterministic=True)
+            np.testing.assert_array_equal(policy(t0 + period, st2, refs2),
+                                          a2.astype(np.float64) * scale * tau_max)
+            policy.reset(np.ones(2, dtype=bool))
+        assert clipped and inside
+    keys = {make_controller(str(tmp_path / f"p{i}.zip")).share_key for i in (0, 0, 1)}
+    assert len(keys) == 2

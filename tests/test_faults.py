@@ -51,6 +51,7 @@ def test_a_failed_thruster_delivers_nothing_from_its_onset_in_mujocos_forces(nam
     ("t3=loss:0.4@0.1-0.3", lambda a: 0.4 * a),
     ("t3=stuck:12.5@0.1-0.3", lambda a: np.full_like(a, 12.5)),
     ("t3=bias:-3@0.1-0.3", lambda a: a + -3.0),
+    ("t3=bias:1@0.1-0.3", lambda a: a + 1.0),          # a unit bias is a bias too
 ])
 def test_each_fault_kind_is_what_mujoco_applies_and_ends_on_time(text, law):
     plant = _plant("mujoco", [text])
@@ -240,6 +241,71 @@ def test_bad_faults_on_a_plant_are_value_errors():
         "t5 failed from 20 s", "t3 at 50 % effectiveness from 10 s to 30 s",
         "t1 stuck at 12 N from 0 s", "t2 biased by -3 N from 1 s"]
     assert parse_fault("t1=stuck:-2e1@1e-3") == ThrusterFault("t1", "stuck", -20.0, 1e-3)
+
+
+def test_a_fault_holds_numbers_and_its_text_form_reads_back():
+    """Values and times given as text or integers are held as floats (a fault from a
+    TOML or JSON table equals the one parsed from its text form); the edges of the checks
+    are where the docstring puts them: a loss of 1 (full effectiveness) is a fault, an end
+    at the start is not, a start before 0 is not; the text form reads back as the fault,
+    with an open end or a closed one."""
+    f = ThrusterFault("t3", "loss", "0.5", "10", 30)
+    assert f == ThrusterFault("t3", "loss", 0.5, 10.0, 30.0) == parse_fault(str(f))
+    assert (type(f.value), type(f.start), type(f.end)) == (float, float, float)
+    assert str(f) == "t3=loss:0.5@10-30" and f.describe() == \
+        "t3 at 50 % effectiveness from 10 s to 30 s"
+    for g in (ThrusterFault("t5", "failure", start=20), ThrusterFault("t1", "bias", -2.5),
+              ThrusterFault("t2", "stuck", 12, 1.5, 2)):
+        assert parse_fault(str(g)) == g
+    assert str(ThrusterFault("t5", "failure", start=20)) == "t5=failure@20"
+    assert ThrusterFault("t1", "loss", 1.0).gain == 1.0
+    for bad, match in [(dict(value=1.0 + 1e-12), r"in \[0, 1\]"),
+                       (dict(value=0.5, start=2.0, end=2.0), "must come after"),
+                       (dict(value=0.5, start=-1.0), "start must be a time >= 0"),
+                       (dict(value=0.5, start=float("inf")), "start must be a time >= 0")]:
+        with pytest.raises(ValueError, match=match):
+            ThrusterFault("t1", "loss", **bad)
+    for name in (5, ""):
+        with pytest.raises(ValueError, match="expected a thruster name"):
+            ThrusterFault(name, "failure")
+
+
+def test_the_aware_allocation_names_the_thrusters_it_lost_and_what_is_left():
+    """Every thruster failed: the error names them all and says that they span 0 of the
+    axes the allocation serves (the 4 the controller commands)."""
+    from armftc.vehicles.faults import check_aware
+    th = _plant("mujoco").thrusters
+    faults = [f"{n}=failure@1" for n in th.names]
+    with pytest.raises(ValueError, match=f"without {', '.join(th.names)} the thrusters span "
+                                         f"only 0 of the {th.allocation.B.shape[0]} "
+                                         "allocated axes"):
+        check_aware(faults, th)
+
+
+def test_faults_on_the_ideal_actuator_are_refused_by_the_plant_and_aware_is_reported():
+    plant = armftc.make_plant("mujoco")               # the ideal actuator: no thrusters
+    for kw in (dict(faults=["t1=failure@1"]), dict(aware=True)):
+        with pytest.raises(ValueError, match="need thrusters"):
+            plant.set_faults(**kw)
+    plant = _plant("mujoco", ["t2=loss:0.5@0"], aware=True)
+    assert plant.fault_aware is True and plant.faults == (parse_fault("t2=loss:0.5@0"),)
+    plant.set_faults(())
+    assert plant.fault_aware is False and plant.faults == ()
+    plant.set_faults(["t2=loss:0.5@0"])               # unaware unless asked
+    assert plant.fault_aware is False
+
+
+def test_a_fault_scales_the_models_own_actuator_gain():
+    """Thrusters whose MJCF gain is 2 (force = 2 activation): a loss of 0.5 on t3 leaves it
+    a gain of 1, the others keep 2, in MuJoCo's own actuator forces."""
+    plant = _plant("mujoco")
+    plant.model.actuator_gainprm[:, 0] = 2.0
+    plant.set_faults(["t3=loss:0.5@0"])
+    acts, forces = _forces(plant, 20)
+    np.testing.assert_array_equal(forces[1:, 2], acts[1:, 2])
+    others = [i for i in range(forces.shape[1]) if i != 2]
+    np.testing.assert_array_equal(forces[1:, others], 2.0 * acts[1:, others])
+    assert np.all(acts[1:] != 0.0)
 
 
 def test_helix_cli_rejects_a_bad_fault_with_one_line(tmp_path, capsys):

@@ -146,6 +146,21 @@ def test_bad_navigation_is_a_value_error():
     assert navigation(SensorNoise(), 0.01) is None and navigation(None, 0.01) is None
 
 
+def test_channel_lists_parse_to_their_numbers_and_bad_items_name_the_option():
+    from armftc.model.environment import NAV_CHANNELS, parse_channels
+    assert parse_channels(" position=1, depth = 20 ,yaw_rate=0.5", "--sensor-rate") == {
+        "position": 1.0, "depth": 20.0, "yaw_rate": 0.5}
+    assert parse_channels(",".join(f"{c}={i}" for i, c in enumerate(NAV_CHANNELS)), "-x") == {
+        c: float(i) for i, c in enumerate(NAV_CHANNELS)}
+    for text, match in [("position", "--sensor-rate: expected CHANNEL=VALUE"),
+                        ("heave=2", "--sensor-rate: expected CHANNEL=VALUE items with "
+                                    "CHANNEL one of position, depth"),
+                        ("depth=1=2", "--sensor-rate: depth needs a number, got '1=2'"),
+                        ("position=1;depth=2", "position needs a number")]:
+        with pytest.raises(ValueError, match=match):
+            parse_channels(text, "--sensor-rate")
+
+
 def test_helix_cli_rejects_bad_timing_with_one_line(tmp_path, capsys):
     from armftc.apps.cli import run_main
     from armftc.apps.helix import main

@@ -416,3 +416,149 @@ def test_a_bundle_of_another_make_is_refused():
             packed.pack(bad, tabs, 0)
     finally:
         engine.close()
+
+
+def test_the_observation_is_its_documented_layout():
+    """The task's observation (docs/rl.md, OBS_NAMES) of three vehicles, each column built
+    here from its definition: the position error and the reference's velocity and
+    acceleration rotated into the yaw frame by R(psi)^T, the yaw error wrapped into
+    [-pi, pi), the body velocity [u v w] and r from what is seen, p, q, roll and pitch
+    from the true attitude and 6-DOF velocity. A column from the wrong input, a rotation
+    the wrong way, a missing wrap or a float64 result fails it."""
+    from armftc.controllers.vector import OBS_NAMES, VectorState, observation
+    from armftc.model.references import ReferenceSample
+
+    rng = np.random.default_rng(3)
+    n = 3
+    eta = rng.normal(size=(n, 4))
+    eta[:, 3] = (0.3, 2.0, -2.9)
+    st = VectorState(eta, rng.normal(size=(n, 4)), rng.normal(size=(n, 4)),
+                     rng.normal(size=(n, 3)), rng.normal(size=(n, 6)))
+    ref_eta = rng.normal(size=(n, 4))
+    ref_eta[:, 3] = eta[:, 3] + (0.5, 3.5, -4.0)    # yaw errors inside and beyond +-pi
+    refs = ReferenceSample(ref_eta, rng.normal(size=(n, 4)), rng.normal(size=(n, 4)))
+    got = observation(st, refs)
+    assert got.dtype == np.float32 and got.shape == (n, len(OBS_NAMES))
+    col = {name: got[:, j] for j, name in enumerate(OBS_NAMES)}
+    for i in range(n):
+        c, s = np.cos(eta[i, 3]), np.sin(eta[i, 3])
+        RT = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])   # world -> yaw frame
+        want = {}
+        want["e_x"], want["e_y"], want["e_z"] = RT @ (ref_eta[i, :3] - eta[i, :3])
+        want["e_yaw"] = (0.5, 3.5 - 2 * np.pi, -4.0 + 2 * np.pi)[i]
+        want["u"], want["v"], want["w"] = st.nu[i, :3]
+        want["p"], want["q"] = st.nu6[i, 3:5]
+        want["r"] = st.nu[i, 3]
+        want["roll"], want["pitch"] = st.rpy[i, :2]
+        want["ref_vx"], want["ref_vy"], want["ref_vz"] = RT @ refs.eta_dot[i, :3]
+        want["ref_yaw_rate"] = refs.eta_dot[i, 3]
+        want["ref_ax"], want["ref_ay"], want["ref_az"] = RT @ refs.eta_ddot[i, :3]
+        want["ref_yaw_acc"] = refs.eta_ddot[i, 3]
+        assert want.keys() == set(OBS_NAMES)
+        for name, w in want.items():
+            np.testing.assert_allclose(col[name][i], w, rtol=2e-7, atol=1e-6, err_msg=name)
+
+
+class _Probe(VectorController):
+    """Records what it is handed (the clock, every state and reference array, the reset
+    masks) and flies a command that depends on all of it; its telemetry exists only after
+    its first call (as a controller's that keeps its last output)."""
+
+    name = "probe"
+    telemetry_widths = {"last": 2}
+
+    def __init__(self):
+        self.calls, self.masks, self._last = [], [], None
+
+    def reset(self, mask):
+        self.masks.append(mask.copy())
+
+    def __call__(self, t, states, references):
+        self.calls.append((t, *(np.array(a) for a in states),
+                           *(np.array(a) for a in references)))
+        e = references.eta - states.eta
+        out = 20.0 * e + 5.0 * (references.eta_dot - states.eta_dot) - 3.0 * states.nu
+        out[:, 0] -= 10.0 * states.nu6[:, 4] + 2.0 * states.rpy[:, 1]
+        out[:, 1] += 10.0 * states.nu6[:, 3] + 2.0 * states.rpy[:, 0]
+        out[:, 2] += 0.5 * np.sin(t) + references.eta_ddot[:, 2]
+        self._last = out[:, :2].copy()
+        return out
+
+    def telemetry(self):
+        return {"last": self._last}
+
+
+@pytest.mark.parametrize("plant", ["simplified", "mujoco-4dof", "mujoco"])
+def test_a_vector_controller_is_handed_the_same_arrays_alone_as_in_lockstep(plant):
+    """One vehicle with sensor noise, flown by a probe through the lockstep engine and
+    alone through the Python loop (the vector controller as a single run's controller):
+    at every control step it is handed the same clock and the same (1, ...) float64
+    arrays (the 6-DOF velocity to round-off: the plant's read-out against the kernel's),
+    p = q = 0 on the 4-DOF plants, reset masks of one True; the same rows, the probe's
+    telemetry, and its name in the result. A state field left out or built from the
+    wrong component (the 4-DOF plants' [u v w 0 0 r]), the clock not passed on or the
+    telemetry asked of a controller before its first call fails it."""
+    from armftc.model.environment import SensorNoise
+
+    p, eta0 = _vehicles(2)[1]
+    noise = SensorNoise(sigma=(0.02,) * 4 + (0.01,) * 4, seed=4)
+    nu0 = (0.3, -0.2, 0.1, 0.2, -0.3, 0.2) if plant == "mujoco" else (0.3, -0.2, 0.1, 0.2)
+    batch_probe, alone_probe = _Probe(), _Probe()
+    batch = simulate_batch(plant, [BatchRun(batch_probe, params=p, eta0=eta0, nu0=nu0,
+                                            sensor_noise=noise)], 0.2)
+    assert batch.errors == [None]
+    alone = armftc.simulate(armftc.make_plant(plant, p), alone_probe, armftc.Helix(), 0.2,
+                            eta0=eta0, nu0=nu0, sensor_noise=noise)
+    _same(batch.results[0], alone)
+    assert alone.controller == batch.results[0].controller == "probe"
+    assert np.any(alone.telemetry["last"] != 0.0)
+    a, b = batch_probe.calls, alone_probe.calls
+    assert len(a) == len(b) == 200
+    for k, (x, y) in enumerate(zip(a, b)):
+        assert x[0] == y[0] == pytest.approx(1e-3 * k, abs=1e-12)
+        for j, (u, v) in enumerate(zip(x[1:], y[1:]), start=1):
+            assert u.dtype == v.dtype == np.float64 and u.shape == v.shape and u.shape[0] == 1
+            if j == 5:                                            # nu6
+                np.testing.assert_allclose(u, v, rtol=0, atol=1e-12, err_msg=f"{k}")
+                if plant != "mujoco":
+                    assert np.all(v[0, 3:5] == 0.0) and np.all(v[0, [0, 1, 2, 5]] != 0.0)
+            else:
+                np.testing.assert_array_equal(u, v, err_msg=f"step {k}, field {j}")
+    for m in batch_probe.masks + alone_probe.masks:
+        assert m.dtype == np.bool_ and m.shape == (1,) and m.all()
+    assert alone_probe.masks
+    # a reference of the user's in integers: the controller is still handed float64
+    from armftc.model.references import ReferenceSample
+    ints = _Probe()
+    armftc.simulate(armftc.make_plant(plant, p), ints,
+                    lambda t: ReferenceSample(np.array([1, 2, -3, 0]), np.zeros(4, int),
+                                              np.zeros(4, int)), 0.005)
+    assert all(a.dtype == np.float64 for call in ints.calls for a in call[6:])
+
+
+class _ZeroResidual(VectorController):
+    name = "zero"
+    residual = "known"
+
+    def __init__(self, params=None):
+        self.params = params
+
+    def __call__(self, t, states, references):
+        return np.zeros((states.eta.shape[0], 4))
+
+
+def test_a_residual_law_is_designed_on_the_controllers_params():
+    """A residual controller whose params are not the paper's: a zero correction flies
+    the known variant designed on those params, alone and in a batch, not the paper's."""
+    from armftc.controllers import KnownParameterFTC
+    p, eta0 = _vehicles(3)[2]
+    plant = armftc.make_plant("mujoco", p)
+    want = armftc.simulate(plant, KnownParameterFTC(p), armftc.Helix(), 0.3, eta0=eta0)
+    paper = armftc.simulate(plant, KnownParameterFTC(), armftc.Helix(), 0.3, eta0=eta0)
+    assert not np.array_equal(want.tau_cmd, paper.tau_cmd)
+    alone = armftc.simulate(plant, _ZeroResidual(p), armftc.Helix(), 0.3, eta0=eta0)
+    got = simulate_batch("mujoco", [BatchRun(_ZeroResidual(p), params=p, eta0=eta0)],
+                         0.3).results[0]
+    for r in (alone, got):
+        for f in ("eta", "tau_cmd", "nu"):
+            np.testing.assert_array_equal(getattr(r, f), getattr(want, f), err_msg=f)
