@@ -284,11 +284,14 @@ def cursor_at(t: int, timeline: str = "sim_time", store: str | None = None):
     return ready
 
 
-def screenshot_array(page) -> np.ndarray:
-    """The page as an (height, width, 3) uint8 RGB array."""
+def screenshot_array(page, *, timeout: float = 120.0) -> np.ndarray:
+    """The page as an (height, width, 3) uint8 RGB array. ``timeout`` (s): Chromium's
+    software WebGL can take longer than Playwright's default 30 s for one screenshot of
+    the viewer on a busy 2-core machine (seen beside a mutation run)."""
     from PIL import Image
 
-    return np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB"))
+    shot = page.screenshot(timeout=timeout * 1000)
+    return np.asarray(Image.open(io.BytesIO(shot)).convert("RGB"))
 
 
 def wait_until_loaded(page, *, timeout: float = 180.0, interval: float = 2.0,
