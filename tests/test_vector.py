@@ -562,3 +562,28 @@ def test_a_residual_law_is_designed_on_the_controllers_params():
     for r in (alone, got):
         for f in ("eta", "tau_cmd", "nu"):
             np.testing.assert_array_equal(getattr(r, f), getattr(want, f), err_msg=f)
+
+
+@pytest.mark.parametrize("plant", ["simplified", "mujoco"])
+def test_observe_then_advance_flies_what_hold_flies(plant):
+    """The engine's two documented paths, observe() then advance(tau) per period and the
+    fused hold(u) that fly() uses, give the same rows under the same vector PD: a command
+    written to the wrong slots of the advance path fails it."""
+    def engine():
+        plants = []
+        for p, eta0 in _vehicles(2):
+            plants.append(armftc.make_plant(plant, p))
+            plants[-1].reset(eta=eta0)
+        return Lockstep(plants, [armftc.Helix()] * 2, 0.2)
+
+    want = fly(engine(), VectorPD())
+    eng, pd = engine(), VectorPD()
+    pd.reset(np.ones(2, dtype=bool))
+    while not eng.done:
+        states, refs = eng.observe()
+        eng.advance(pd(eng.t, states, refs))
+    got = eng.results()
+    for a, b in zip(got, want):
+        for f in FIELDS:
+            np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f)
+    assert not np.array_equal(got[0].eta, got[1].eta)
