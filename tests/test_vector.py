@@ -67,6 +67,21 @@ def _vehicles(n):
     return out
 
 
+#: a start that moves every velocity column (the 6-DOF plant's roll and pitch rates too)
+NU0 = {"mujoco": (0.3, -0.2, 0.1, 0.2, -0.3, 0.2)}
+NU0_4DOF = (0.3, -0.2, 0.1, 0.2)
+NOISE_SIGMA = (0.02,) * 4 + (0.01,) * 4
+
+
+def _started_plants(plant, n, nu0=None):
+    """Plants of the first n of :func:`_vehicles`, each reset to its start."""
+    out = []
+    for p, eta0 in _vehicles(n):
+        out.append(armftc.make_plant(plant, p))
+        out[-1].reset(eta=eta0, nu=nu0)
+    return out
+
+
 @pytest.mark.parametrize("plant", ["simplified", "mujoco-4dof", "mujoco"])
 @pytest.mark.parametrize("threads", [1, 2])
 def test_numpy_pd_in_lockstep_flies_the_compiled_pd_bit_for_bit(plant, threads):
@@ -102,7 +117,7 @@ def test_the_law_path_with_no_correction_is_simulate_with_the_law(law):
     opts = PlantOptions(vehicle="bluerov2-heavy", actuators="thrusters",
                         current=(0.2, -0.1, 0.0), current_tau=5.0, current_sigma=0.05,
                         seed=3)
-    noise = [SensorNoise(sigma=(0.02,) * 4 + (0.01,) * 4, seed=s) for s in (7, 8)]
+    noise = [SensorNoise(sigma=NOISE_SIGMA, seed=s) for s in (7, 8)]
     ref = armftc.vehicles.presets.preset("bluerov2-heavy").helix
     plants, laws = [], []
     for _ in range(2):
@@ -196,13 +211,8 @@ def test_the_read_out_holds_the_true_state_of_each_step_beside_what_is_seen(plan
     from armftc.engine import lockstep as LS
     from armftc.model.environment import SensorNoise
 
-    vehicles = _vehicles(2)
-    nu0 = (0.3, -0.2, 0.1, 0.2, -0.3, 0.2) if plant == "mujoco" else (0.3, -0.2, 0.1, 0.2)
-    plants = []
-    for p, eta0 in vehicles:
-        plants.append(armftc.make_plant(plant, p))
-        plants[-1].reset(eta=eta0, nu=nu0)
-    noise = [SensorNoise(sigma=(0.02,) * 4 + (0.01,) * 4, seed=s) for s in (7, 8)]
+    plants = _started_plants(plant, 2, NU0.get(plant, NU0_4DOF))
+    noise = [SensorNoise(sigma=NOISE_SIGMA, seed=s) for s in (7, 8)]
     engine = Lockstep(plants, [armftc.Helix()] * 2, 0.2, sensor_noise=noise)
     rows = []
 
@@ -501,8 +511,8 @@ def test_a_vector_controller_is_handed_the_same_arrays_alone_as_in_lockstep(plan
     from armftc.model.environment import SensorNoise
 
     p, eta0 = _vehicles(2)[1]
-    noise = SensorNoise(sigma=(0.02,) * 4 + (0.01,) * 4, seed=4)
-    nu0 = (0.3, -0.2, 0.1, 0.2, -0.3, 0.2) if plant == "mujoco" else (0.3, -0.2, 0.1, 0.2)
+    noise = SensorNoise(sigma=NOISE_SIGMA, seed=4)
+    nu0 = NU0.get(plant, NU0_4DOF)
     batch_probe, alone_probe = _Probe(), _Probe()
     batch = simulate_batch(plant, [BatchRun(batch_probe, params=p, eta0=eta0, nu0=nu0,
                                             sensor_noise=noise)], 0.2)
@@ -570,11 +580,7 @@ def test_observe_then_advance_flies_what_hold_flies(plant):
     fused hold(u) that fly() uses, give the same rows under the same vector PD: a command
     written to the wrong slots of the advance path fails it."""
     def engine():
-        plants = []
-        for p, eta0 in _vehicles(2):
-            plants.append(armftc.make_plant(plant, p))
-            plants[-1].reset(eta=eta0)
-        return Lockstep(plants, [armftc.Helix()] * 2, 0.2)
+        return Lockstep(_started_plants(plant, 2), [armftc.Helix()] * 2, 0.2)
 
     want = fly(engine(), VectorPD())
     eng, pd = engine(), VectorPD()
