@@ -90,3 +90,22 @@ def test_the_new_tests_run_last_unless_a_survivor_is_run_again(tool, tmp_path, n
     assert r.returncode == 1
     first = "tests/test_mutant_holes.py" if new_first else "tests/test_aaa_older.py"
     assert tool._first_failure(r.stdout) == first + "::test_fails"
+
+
+def test_a_killer_added_after_the_durations_were_measured_still_runs_first(tool, tmp_path):
+    # the durations come from the last baseline run; a test written since (the one that
+    # killed this function's last survivors) must not wait behind every measured test
+    (tmp_path / "tests").mkdir()
+    (tmp_path / "tests" / "test_a.py").write_text(
+        "def test_measured():\n    assert False\n\ndef test_added():\n    assert False\n")
+    durations = {"tests/test_a.py::test_measured": 0.01}
+    kill = {"file": "armftc/engine/lockstep.py", "function": "advance_many", "killed": True,
+            "how": "tests failed: tests/test_a.py::test_added"}
+    order = tool._order(durations, [kill], "armftc/engine/lockstep.py", "advance_many")
+    r = tool._pytest(tmp_path, timeout=120.0, order=order, stale=frozenset())
+    assert r.returncode == 1
+    assert tool._first_failure(r.stdout) == "tests/test_a.py::test_added"
+    # with no kills to go on, the measured test keeps its place before the unknown one
+    order = tool._order(durations, [], "armftc/engine/lockstep.py", "advance_many")
+    r = tool._pytest(tmp_path, timeout=120.0, order=order, stale=frozenset())
+    assert tool._first_failure(r.stdout) == "tests/test_a.py::test_measured"

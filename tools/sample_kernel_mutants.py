@@ -229,25 +229,29 @@ def _order(durations: dict[str, float], kills: list[dict], rel: str, fn: str,
     (with ``new_first``, NEW_TESTS before the older ones: for a survivor run again, which
     the older tests have already let pass); in each, the files whose tests killed mutants of this function (then of
     this file) first, and in each file its killers first, then the quickest first
-    (``durations``: the unmutated run's seconds of each test; empty: file order)."""
+    (``durations``: the unmutated run's seconds of each test; empty: file order). A killer
+    the durations do not know (a test added after they were measured) is ranked by its
+    kills all the same, as taking no time: left unranked it would run after every ranked
+    test, the whole fast selection before the one test known to kill."""
     weight = defaultdict(float)            # test -> how much its past kills say
     for e in kills:
         test = _killer(e)
         weight[test] += 100.0 if (e["file"], e["function"]) == (rel, fn) else \
             10.0 if e["file"] == rel else 1.0
+    tests = set(durations) | set(weight)
     files = defaultdict(lambda: [0.0, 0.0])  # file -> [kill weight, seconds]
-    for test, sec in durations.items():
+    for test in tests:
         f = files[test.split("::", 1)[0]]
         f[0] += weight.get(test, 0.0)
-        f[1] += sec
+        f[1] += durations.get(test, 0.0)
 
     def key(test):
         name = test.split("::", 1)[0]
         w, sec = files[name]
-        return (_is_new(test), -w, sec, name, -weight.get(test, 0.0), durations[test])
+        return (_is_new(test), -w, sec, name, -weight.get(test, 0.0), durations.get(test, 0.0))
 
     return {"new": list(NEW_TESTS), "new_first": bool(new_first),
-            "rank": {t: i for i, t in enumerate(sorted(durations, key=key))}}
+            "rank": {t: i for i, t in enumerate(sorted(tests, key=key))}}
 
 
 @functools.lru_cache(maxsize=None)
