@@ -105,7 +105,10 @@ def test_a_killer_added_after_the_durations_were_measured_still_runs_first(tool,
     r = tool._pytest(tmp_path, timeout=120.0, order=order, stale=frozenset())
     assert r.returncode == 1
     assert tool._first_failure(r.stdout) == "tests/test_a.py::test_added"
-    # with no kills to go on, the measured test keeps its place before the unknown one
-    order = tool._order(durations, [], "armftc/engine/lockstep.py", "advance_many")
-    r = tool._pytest(tmp_path, timeout=120.0, order=order, stale=frozenset())
-    assert tool._first_failure(r.stdout) == "tests/test_a.py::test_measured"
+    # with no kills to go on, the measured test keeps its place before the unknown one,
+    # but a survivor run again has passed the measured tests already: the unknown first
+    for again, first in ((False, "test_measured"), (True, "test_added")):
+        order = tool._order(durations, [], "armftc/engine/lockstep.py", "advance_many",
+                            new_first=again)
+        r = tool._pytest(tmp_path, timeout=120.0, order=order, stale=frozenset())
+        assert tool._first_failure(r.stdout) == "tests/test_a.py::" + first

@@ -155,7 +155,8 @@ def _first_failure(out: str) -> str:
 NEW_TESTS = ("tests/test_invariants.py", "tests/test_mutant_holes.py")
 _PLUGIN = "_kernel_mutant_order"
 _PLUGIN_SRC = '''"""Orders the tests (MUTANT_ORDER: JSON {"new": [test files], "rank": {nodeid: rank}}:
-the files in "new" last, in each group by rank, unranked ones after, in file order) and
+the files in "new" last, in each group by rank, unranked ones after, in file order; with
+"new_first", the files in "new" first and the unranked ones before the ranked) and
 records each test's duration (MUTANT_DURATIONS: where to write {nodeid: seconds}); with
 MUTANT_TEST_TIMEOUT (seconds), a test that runs longer ends the session at once with exit
 status 124, its node id written to the file MUTANT_TIMED_OUT (a watchdog thread: the
@@ -197,8 +198,11 @@ def pytest_collection_modifyitems(session, config, items):
         first = bool(order.get("new_first", False))
         big = float(len(rank) + 1)
         index = {id(it): i for i, it in enumerate(items)}
+        # unranked: tests the durations do not know, written since they were measured; a
+        # survivor run again has met only the measured ones, so its unknown ones go first
+        unknown = -1.0 if first else big
         items[:] = sorted(items, key=lambda it: ((it.nodeid.split("::", 1)[0] in new) != first,
-                                                 rank.get(it.nodeid, big), index[id(it)]))
+                                                 rank.get(it.nodeid, unknown), index[id(it)]))
 
 
 def pytest_runtest_logreport(report):
