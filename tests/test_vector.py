@@ -593,3 +593,30 @@ def test_observe_then_advance_flies_what_hold_flies(plant):
         for f in FIELDS:
             np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f)
     assert not np.array_equal(got[0].eta, got[1].eta)
+
+
+@pytest.mark.parametrize("law", ["armftc", "rise"])
+def test_observe_with_laws_hands_each_laws_command_that_advance_then_flies(law):
+    """The engine's documented residual path by hand: with laws, observe() puts each
+    vehicle's law command in ``tau0``, and advance(tau0) flies it; the rows equal fly()'s
+    with the same laws and no correction (the fused hold). Two vehicles of different
+    masses and starts, each law designed on its own: a law handed the wrong reference or
+    its derivatives, or a command copied out short, fails it."""
+    def engine():
+        plants = _started_plants("mujoco", 2)
+        return Lockstep(plants, [armftc.Helix()] * 2, 0.2,
+                        laws=[make_controller(law, p.params) for p in plants])
+
+    want = fly(engine())
+    eng = engine()
+    eng.start()
+    while not eng.done:
+        eng.observe()
+        eng.advance(eng.tau0.copy())
+    got = eng.results()
+    for a, b in zip(got, want):
+        for f in FIELDS:
+            np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f)
+    # the laws act, and differently on the two vehicles
+    assert np.any(got[0].tau_cmd != 0.0)
+    assert not np.array_equal(got[0].tau_cmd, got[1].tau_cmd)
