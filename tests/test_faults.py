@@ -65,6 +65,21 @@ def test_each_fault_kind_is_what_mujoco_applies_and_ends_on_time(text, law):
                                   acts[:, [0, 1, 3, 4, 5, 6, 7]])
 
 
+def test_a_thruster_stuck_at_either_limit_is_held_there_and_beyond_it_refused():
+    """The stuck thrust may be anywhere in the thruster's range, its ends included: stuck
+    at lo or at hi it flies and MuJoCo applies exactly that; a hair beyond either end is
+    refused (a range check made strict at one end would refuse a limit)."""
+    th = _plant("mujoco").thrusters
+    lo, hi = float(th.lo[2]), float(th.hi[2])
+    for v in (lo, hi):
+        acts, forces = _forces(_plant("mujoco", [f"t3=stuck:{v!r}@0.1-0.3"]), 400)
+        np.testing.assert_array_equal(forces[100:300, 2], np.full(200, v))
+        np.testing.assert_array_equal(forces[:100, 2], acts[:100, 2])
+    for v in (float(np.nextafter(lo, -np.inf)), float(np.nextafter(hi, np.inf))):
+        with pytest.raises(ValueError, match="within the thruster's limits"):
+            _plant("mujoco", [f"t3=stuck:{v!r}@0.1-0.3"])
+
+
 def test_the_4dof_model_feels_the_delivered_thrust():
     """On the simplified plant the fault is the kernel's: the wrench that moves the vehicle
     is B (g act + b), and the thrust it reports is g act + b."""
