@@ -140,6 +140,22 @@ def test_bad_navigation_is_a_value_error():
         navigation(SensorNoise(latency={"heading": 0.015}), 0.01)
     with pytest.raises(ValueError, match="faster than the control"):
         navigation(SensorNoise(rate={"heading": 200.0}), 0.01)
+    with pytest.raises(ValueError, match="sensor rate heading: expected Hz > 0"):
+        SensorNoise(rate={"heading": 0.0})                 # a rate of zero never comes
+    # each table's errors name it, by dict and by sequence
+    with pytest.raises(ValueError, match="^sensor latency: unknown channel 'gps'"):
+        SensorNoise(latency={"gps": 0.1})
+    with pytest.raises(ValueError, match="^sensor rate: expected one value per channel"):
+        SensorNoise(rate=(1.0, 2.0))
+    with pytest.raises(ValueError, match="^sensor latency: expected one value per channel"):
+        SensorNoise(latency=(0.0,) * 6)
+    # "a whole number of periods" is to rounding relative to the count: 5 s + 3e-12 at 1 ms
+    # (5000.000000003 periods) is 5000, one period + 1.5e-9 of one is not a whole number
+    nav = navigation(SensorNoise(latency={"depth": 5.0 + 3e-12}), 1e-3)
+    for got, want in zip(nav, navigation(SensorNoise(latency={"depth": 5.0}), 1e-3)):
+        np.testing.assert_array_equal(got, want)
+    with pytest.raises(ValueError, match="sensor latency heading"):
+        navigation(SensorNoise(latency={"heading": 0.01 * (1 + 1.5e-9)}), 0.01)
     for bad in (-1, 1.5, True):
         with pytest.raises(ValueError, match="command_latency"):
             armftc.RunOptions(command_latency=bad)
