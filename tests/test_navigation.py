@@ -134,7 +134,8 @@ def test_bad_navigation_is_a_value_error():
         SensorNoise(rate={"position": -1.0})
     with pytest.raises(ValueError, match="sensor latency depth"):
         SensorNoise(latency={"depth": -0.1})
-    with pytest.raises(ValueError, match="not a whole number of control periods"):
+    with pytest.raises(ValueError, match="^sensor rate position: its period = 0.333333 s is "
+                       "not a whole number of control periods"):
         navigation(SensorNoise(rate={"position": 3.0}), 0.01)
     with pytest.raises(ValueError, match="sensor latency heading"):
         navigation(SensorNoise(latency={"heading": 0.015}), 0.01)
