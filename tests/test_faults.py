@@ -299,6 +299,8 @@ def test_the_aware_allocation_names_the_thrusters_it_lost_and_what_is_left():
 
 def test_faults_on_the_ideal_actuator_are_refused_by_the_plant_and_aware_is_reported():
     plant = armftc.make_plant("mujoco")               # the ideal actuator: no thrusters
+    assert plant.fault_aware is False and plant.faults == ()
+    assert _plant("simplified").fault_aware is False
     for kw in (dict(faults=["t1=failure@1"]), dict(aware=True)):
         with pytest.raises(ValueError, match="need thrusters"):
             plant.set_faults(**kw)
@@ -308,6 +310,38 @@ def test_faults_on_the_ideal_actuator_are_refused_by_the_plant_and_aware_is_repo
     assert plant.fault_aware is False and plant.faults == ()
     plant.set_faults(["t2=loss:0.5@0"])               # unaware unless asked
     assert plant.fault_aware is False
+
+
+def test_a_fault_table_column_is_healthy_but_where_a_fault_is_given():
+    """The kernels' table (armftc.engine.layout FT_*) says by itself what each thruster is:
+    one without a fault has gain 1 and offset 0 over a window that never opens
+    (t0 = t1 = inf), a gain in force of 1 and its model's gain gain0 (1 unless given), the
+    rest 0; a faulted one carries its fault's gain, offset and window. One fault, as text
+    or as a ThrusterFault, is the tuple of that fault, on the table and on the options."""
+    from armftc.engine import layout as Y
+    from armftc.vehicles.faults import as_faults, fault_table
+    th = _plant("simplified").thrusters
+    text = "t3=stuck:12.5@0.1-0.3"
+    f = parse_fault(text)
+    assert as_faults(text) == as_faults(f) == as_faults([text]) == (f,)
+    i = th.names.index("t3")
+    others = [k for k in range(th.n) if k != i]
+    for gain0 in (None, np.arange(2, th.n + 2)):
+        ft = fault_table(text, th, gain0)
+        assert ft.shape == (Y.FT_SIZE, th.n)
+        want = np.zeros((Y.FT_SIZE, th.n))
+        want[[Y.FT_GAIN, Y.FT_G]] = 1.0
+        want[[Y.FT_T0, Y.FT_T1]] = np.inf
+        want[Y.FT_GAIN0] = 1.0 if gain0 is None else gain0
+        np.testing.assert_array_equal(ft[:, others], want[:, others])
+        np.testing.assert_array_equal(ft[[Y.FT_GAIN, Y.FT_OFFSET, Y.FT_T0, Y.FT_T1], i],
+                                      [0.0, 12.5, 0.1, 0.3])
+    opts = dict(vehicle=BLUE, actuators="thrusters")
+    by_text, by_fault = PlantOptions(faults=text, **opts), PlantOptions(faults=[f], **opts)
+    assert by_text.faults == (f,) and by_text == by_fault and hash(by_text) == hash(by_fault)
+    plant = _plant("mujoco")
+    plant.set_faults(text)
+    assert plant.faults == (f,)
 
 
 def test_a_fault_scales_the_models_own_actuator_gain():
