@@ -242,8 +242,9 @@ def test_a_policy_commands_its_tasks_scale_of_its_vehicles_limits_held_for_its_p
     scale (1 without a residual) times its vehicle's tau_max, held until one task period
     has passed; a task file without the optional keys gets TaskOptions' defaults (the
     paper's vehicle, scale 0.25, 20 Hz). Two loads of one file share a batch; another
-    file does not."""
+    file does not. A vehicle handed to make_controller is the one it commands."""
     pytest.importorskip("stable_baselines3")
+    import dataclasses
     import json
 
     import torch
@@ -299,3 +300,11 @@ def test_a_policy_commands_its_tasks_scale_of_its_vehicles_limits_held_for_its_p
         assert clipped and inside
     keys = {make_controller(str(tmp_path / f"p{i}.zip")).share_key for i in (0, 0, 1)}
     assert len(keys) == 2
+    # the vehicle make_controller is handed is the one it commands, not the task's
+    mine = dataclasses.replace(preset("paper").params, tau_max=(50.0, 60.0, 70.0, 8.0))
+    policy = make_controller(str(tmp_path / "p0.zip"), mine)
+    assert policy.params is mine
+    st, refs = sample()
+    a, _ = model.predict(observation(st, refs), deterministic=True)
+    np.testing.assert_array_equal(policy(0.0, st, refs),
+                                  a.astype(np.float64) * mine.tau_max_array)
