@@ -138,6 +138,28 @@ def test_a_vehicle_body_of_another_name(tmp_path):
     assert repr(v) == f"Vehicle({str(p.resolve())!r}, body='sub', layout='free')"
 
 
+def test_a_simple_body_of_another_name_flies_the_same_on_the_physics_only_model(tmp_path):
+    """A vehicle body that MuJoCo compiles as "simple" (its inertial at its origin), named
+    other than 'auv': its physics-only model (the geom that draws it removed) is compiled
+    not simple like the full one, so the CG the parameters move it to holds, and it flies
+    the full model's numbers bit for bit."""
+    p = _write(tmp_path, "<body name='sub'><freejoint/><inertial pos='0 0 0' mass='10' "
+                         "diaginertia='1 2 3'/><geom size='0.1' contype='0' conaffinity='0'/>"
+                         "</body>")
+    assert mujoco.MjModel.from_xml_path(str(p)).body("sub").simple[0]   # the case at hand
+    v = Vehicle.load(p, body="sub")
+    bare = v.physics_only()
+    assert v.params.cg[2] != 0.0 and v.model.ngeom == 1 and bare.model.ngeom == 0
+    runs = []
+    for vehicle in (v, bare):
+        plant = MujocoPlant(vehicle=vehicle)
+        for _ in range(50):
+            plant.step(np.array([100.0, 0.0, 0.0, 0.0]))
+        runs.append(plant.nu6)
+    assert runs[0][4] != 0.0                                # the CG couples surge into pitch
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
 def test_loads_are_independent_copies_and_see_a_changed_file(tmp_path):
     """The compiled file is cached, but each load owns its model, and a new version of the
     file is compiled again."""
@@ -156,6 +178,23 @@ def test_loads_are_independent_copies_and_see_a_changed_file(tmp_path):
     p.write_text(p.read_text().replace("0.3", "0.35"))
     os.utime(p, ns=(st.st_atime_ns, st.st_mtime_ns))
     assert Vehicle.load(p).model.geom_size[1][0] == pytest.approx(0.35)
+
+
+def test_the_physics_only_model_sees_a_changed_file(tmp_path):
+    """physics_only() caches its compiled model as load() does: a new version of the file,
+    of the same size or with the same modification time, is compiled again."""
+    p = _write(tmp_path, "<body name='auv'><freejoint/><geom size='0.1'/>"
+                         "<geom size='0.2' pos='1 0 0'/></body>")
+
+    def size():
+        return Vehicle.load(p).physics_only().model.geom_size[1][0]
+    assert size() == pytest.approx(0.2)
+    p.write_text(p.read_text().replace("0.2", "0.3"))     # the same size, a new time
+    assert size() == pytest.approx(0.3)
+    st = p.stat()
+    p.write_text(p.read_text().replace("0.3", "0.35"))    # the same time, a new size
+    os.utime(p, ns=(st.st_atime_ns, st.st_mtime_ns))
+    assert size() == pytest.approx(0.35)
 
 
 def test_plant_simulates_a_copy_of_the_vehicle_and_matches_model_path():
@@ -250,7 +289,7 @@ def test_the_physics_only_model_flies_the_full_models_numbers_bit_for_bit(plant,
     BlueROV2 its thrusters, the roll-pitch hold and a Gauss-Markov current. A geom, site
     or option whose removal changed a step would show here."""
     from armftc.model.environment import SensorNoise
-    from armftc.sim.factory import PlantOptions, plant_builder
+    from armftc.sim.factory import PlantOptions, make_vehicle_plant, plant_builder
     opts = PlantOptions() if vehicle == "paper" else PlantOptions(
         vehicle=vehicle, actuators="thrusters", hold=None if plant == "mujoco-4dof" else
         (8.0, 2.0), current=(0.2, 0.1, 0.0), current_tau=5.0, current_sigma=0.05, seed=3)
@@ -262,7 +301,10 @@ def test_the_physics_only_model_flies_the_full_models_numbers_bit_for_bit(plant,
             p, armftc.make_controller(controller), armftc.Helix(), 1.5,
             disturbance=armftc.make_disturbance("paper"),
             sensor_noise=SensorNoise(sigma=(0.02,) * 4 + (0.01,) * 4, seed=5)))
-        if physics_only:
+        if not physics_only:                  # by default, the full model (it draws)
+            assert p.model.ngeom == veh.model.ngeom > 0
+            assert make_vehicle_plant(plant, options=opts)[0].model.ngeom == veh.model.ngeom
+        else:
             assert p.model.ngeom == 0 and p.model.ntex == 0 and p.model.nmesh == 0
             assert p.model.nbuffer < veh.model.nbuffer / 100      # kilobytes, not megabytes
             assert p.model.nsite == veh.model.nsite and p.model.nu == veh.model.nu
