@@ -18,6 +18,7 @@ import pytest
 
 import armftc
 from armftc.controllers import make_controller
+from armftc.controllers.vector import SingleVehicle
 from armftc.errors import SimulationDivergedError
 from armftc.sim.batch import BatchRun, simulate_batch
 from armftc.sim.factory import PlantOptions, make_vehicle_plant
@@ -537,6 +538,8 @@ def test_a_vector_controller_is_handed_the_same_arrays_alone_as_in_lockstep(plan
     for m in batch_probe.masks + alone_probe.masks:
         assert m.dtype == np.bool_ and m.shape == (1,) and m.all()
     assert alone_probe.masks
+    fresh = SingleVehicle(_Probe(), armftc.make_plant(plant, p))    # not called, not reset
+    assert {k: list(v) for k, v in fresh.telemetry().items()} == {"last": [0.0, 0.0]}
     # a reference of the user's in integers: the controller is still handed float64
     from armftc.model.references import ReferenceSample
     ints = _Probe()
