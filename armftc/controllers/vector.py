@@ -124,8 +124,7 @@ class SingleVehicle:
         if self.law is not None:
             return self.law.telemetry()
         if not self._called:         # the shapes, asked for before the first call
-            return {k: np.zeros(int(w)) for k, w in
-                    getattr(self.vector, "telemetry_widths", {}).items()}
+            return {k: np.zeros(int(w)) for k, w in self.vector.telemetry_widths.items()}
         return {k: np.asarray(v, dtype=float)[0] for k, v in self.vector.telemetry().items()}
 
 

@@ -106,7 +106,7 @@ def plant_builder(plant: str, params: AUVParams | None = None, *, dt: float = 1e
     params = preset(opts.vehicle).params if params is None else params
     dof = 4 if plant == "mujoco-4dof" else 6
     model = preset(opts.vehicle).models[dof] if opts.model is None else opts.model
-    vehicle = Vehicle.load(model, params=params, dof=dof)
+    vehicle = Vehicle.load(model, params=params)   # model names its file: dof chose it
     thrusters, current = opts.thrusters(vehicle), opts.current_model()
     if plant == "simplified":
         def build(p):
