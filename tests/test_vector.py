@@ -34,6 +34,12 @@ FIELDS = ("t", "eta", "eta_dot", "eta_d", "eta_d_dot", "e", "tau_cmd", "tau_appl
 WALL = ("wall_time_s", "wall_time_total_s", "realtime_factor")
 
 
+def _same_rows(a, b):
+    """Every recorded column of two results equal, bit for bit."""
+    for f in FIELDS:
+        np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f)
+
+
 def _same(a, b):
     assert a.n == b.n
     for f in FIELDS:
@@ -170,8 +176,7 @@ def test_a_vehicle_that_diverges_stops_alone_and_the_others_go_on():
         want = armftc.simulate(alone, PD(), armftc.Helix(), 0.5,
                                eta0=runs[i].eta0)
         got = batch.results[i]
-        for f in FIELDS:
-            np.testing.assert_array_equal(getattr(got, f), getattr(want, f), err_msg=f)
+        _same_rows(got, want)
     # and the stopped vehicle's rows are those of the same run before it failed
     alone = armftc.make_plant("mujoco", runs[1].params)
     want = armftc.simulate(alone, PD(), armftc.Helix(), 0.5, eta0=runs[1].eta0)
@@ -257,8 +262,7 @@ def test_a_batch_mixes_vector_and_per_vehicle_controllers():
     for r, c, got in zip(runs, solo, batch.results):
         want = armftc.simulate(armftc.make_plant("mujoco", r.params), c, armftc.Helix(), 0.3,
                                eta0=r.eta0)
-        for f in FIELDS:
-            np.testing.assert_array_equal(getattr(got, f), getattr(want, f), err_msg=f)
+        _same_rows(got, want)
     assert batch.control_steps == 4 * 300
 
 
@@ -358,8 +362,7 @@ def test_a_torch_policy_with_a_zero_last_layer_flies_the_known_variant():
     for (p, e), got in zip(vehicles, batch.results):
         want = armftc.simulate(armftc.make_plant("mujoco", p), make_controller("known"),
                                armftc.Helix(), 0.3, eta0=e)
-        for f in FIELDS:
-            np.testing.assert_array_equal(getattr(got, f), getattr(want, f), err_msg=f)
+        _same_rows(got, want)
     torch.manual_seed(0)
     net = mlp()
     torch.nn.init.normal_(net[-1].weight, std=0.5)
@@ -593,8 +596,7 @@ def test_observe_then_advance_flies_what_hold_flies(plant):
         eng.advance(pd(eng.t, states, refs))
     got = eng.results()
     for a, b in zip(got, want):
-        for f in FIELDS:
-            np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f)
+        _same_rows(a, b)
     assert not np.array_equal(got[0].eta, got[1].eta)
 
 
@@ -618,8 +620,7 @@ def test_observe_with_laws_hands_each_laws_command_that_advance_then_flies(law):
         eng.advance(eng.tau0.copy())
     got = eng.results()
     for a, b in zip(got, want):
-        for f in FIELDS:
-            np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f)
+        _same_rows(a, b)
     # the laws act, and differently on the two vehicles
     assert np.any(got[0].tau_cmd != 0.0)
     assert not np.array_equal(got[0].tau_cmd, got[1].tau_cmd)
