@@ -47,6 +47,24 @@ def test_a_failed_thruster_delivers_nothing_from_its_onset_in_mujocos_forces(nam
     assert np.all(np.abs(f1[onset:, [0, 2, 3]]) > 1.0)      # the others still push
 
 
+@pytest.mark.parametrize("name", ["mujoco", "simplified"])
+def test_a_fault_from_the_start_acts_from_the_first_step_on_every_thruster(name):
+    """Each thruster in turn failed from t = 0 delivers nothing from the first step on, the
+    others their lagging thrusts, and again after reset() (the kernels keep the active
+    faults as a bit mask, thruster i's bit 2^i: a mask reset to any value but 0 would let
+    one thruster's fault from the start go unapplied)."""
+    n = _plant(name).thrusters.n
+    for i in range(n):
+        plant = _plant(name, [f"t{i + 1}=failure@0"])
+        for _ in range(2):
+            for _ in range(5):
+                plant.step(TAU)
+                thrust = plant.thrust
+                assert thrust[i] == 0.0, (i, thrust)
+                assert np.all(np.abs(np.delete(thrust, i)) > 0.0), (i, thrust)
+            plant.reset()
+
+
 @pytest.mark.parametrize("text, law", [
     ("t3=loss:0.4@0.1-0.3", lambda a: 0.4 * a),
     ("t3=stuck:12.5@0.1-0.3", lambda a: np.full_like(a, 12.5)),
