@@ -233,14 +233,23 @@ def test_a_fault_after_the_end_changes_nothing_and_both_loops_agree(name, aware)
 
 
 def test_set_faults_again_restores_the_healthy_model():
-    plant = _plant("mujoco", ["t4=bias:5@0"])
-    plant.set_faults(())
-    healthy = _plant("mujoco")
-    np.testing.assert_array_equal(plant.model.actuator_biastype, healthy.model.actuator_biastype)
-    np.testing.assert_array_equal(plant.model.actuator_gainprm, healthy.model.actuator_gainprm)
-    _, f1 = _forces(plant, 50)
-    _, f0 = _forces(healthy, 50)
-    np.testing.assert_array_equal(f1, f0)
+    """Faults replaced, before or after they have acted (in MuJoCo's own actuator gain and
+    bias), leave no trace: set_faults(()) gives the healthy model and forces, another
+    fault flies as on a plant made with it alone."""
+    for old in (["t4=bias:5@0"], ["t3=loss:0.4@0"], ["t4=bias:5@0", "t3=loss:0.4@0.01"]):
+        for acted in (0, 20):
+            for new in ((), ("t5=failure@0.02",)):
+                plant = _plant("mujoco", old)
+                _forces(plant, acted)
+                plant.set_faults(new)
+                plant.reset()
+                fresh = _plant("mujoco", new)
+                for a in ("actuator_biastype", "actuator_gainprm", "actuator_biasprm"):
+                    np.testing.assert_array_equal(getattr(plant.model, a),
+                                                  getattr(fresh.model, a), err_msg=a)
+                _, f1 = _forces(plant, 50)
+                _, f0 = _forces(fresh, 50)
+                np.testing.assert_array_equal(f1, f0, err_msg=f"{old} {acted} {new}")
 
 
 # ----------------------------------------------------------------------------- bad input
