@@ -189,7 +189,9 @@ def test_the_physics_only_model_sees_a_changed_file(tmp_path):
     def size():
         return Vehicle.load(p).physics_only().model.geom_size[1][0]
     assert size() == pytest.approx(0.2)
+    st = p.stat()
     p.write_text(p.read_text().replace("0.2", "0.3"))     # the same size, a new time
+    os.utime(p, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000))   # whatever the clock's tick
     assert size() == pytest.approx(0.3)
     st = p.stat()
     p.write_text(p.read_text().replace("0.3", "0.35"))    # the same time, a new size
