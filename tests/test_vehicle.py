@@ -171,7 +171,9 @@ def test_loads_are_independent_copies_and_see_a_changed_file(tmp_path):
                  "<geom size='0.2' pos='1 0 0'/></body></worldbody></mujoco>")
     assert Vehicle.load(p).model.ngeom == 2
     # the same size, a new modification time: compiled again (geom size 0.2 -> 0.3)
+    st = p.stat()
     p.write_text(p.read_text().replace("0.2", "0.3"))
+    os.utime(p, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000))   # whatever the clock's tick
     assert Vehicle.load(p).model.geom_size[1][0] == pytest.approx(0.3)
     # the same modification time, a new size: compiled again
     st = p.stat()
