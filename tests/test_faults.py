@@ -242,7 +242,8 @@ def test_set_faults_again_restores_the_healthy_model():
                 plant = _plant("mujoco", old)
                 _forces(plant, acted)
                 plant.set_faults(new)
-                plant.reset()
+                if acted:
+                    plant.reset()                 # to the fresh plant's state
                 fresh = _plant("mujoco", new)
                 for a in ("actuator_biastype", "actuator_gainprm", "actuator_biasprm"):
                     np.testing.assert_array_equal(getattr(plant.model, a),

@@ -90,15 +90,17 @@ def test_a_command_latency_shifts_the_applied_force_by_exactly_k_periods(K):
     and nothing else is late: through sensors of zero noise and no timing of their own, the
     law sees each control step's own state."""
     base, _ = _run()
-    late, law = _run(noise=SensorNoise(sigma=QUIET), latency=K, controller="recorder")
     tau_max = armftc.AUVParams().tau_max_array
-    np.testing.assert_array_equal(late.tau_applied[:K], 0.0)
-    np.testing.assert_array_equal(late.tau_applied[K:],
-                                  np.clip(late.tau_cmd[:-K], -tau_max, tau_max))
     np.testing.assert_array_equal(base.tau_applied, np.clip(base.tau_cmd, -tau_max, tau_max))
-    assert not np.array_equal(late.eta, base.eta)
+    late, _ = _run(latency=K)                                       # the compiled loop
+    recorded, law = _run(noise=SensorNoise(sigma=QUIET), latency=K, controller="recorder")
+    for r in (late, recorded):
+        np.testing.assert_array_equal(r.tau_applied[:K], 0.0)
+        np.testing.assert_array_equal(r.tau_applied[K:],
+                                      np.clip(r.tau_cmd[:-K], -tau_max, tau_max))
+        assert not np.array_equal(r.eta, base.eta)
     seen = np.array(law.seen)
-    flown = np.concatenate([late.eta, late.eta_dot, late.nu], axis=1)
+    flown = np.concatenate([recorded.eta, recorded.eta_dot, recorded.nu], axis=1)
     assert len(seen) == len(flown)                      # one call a row
     np.testing.assert_array_equal(seen, flown)
 
