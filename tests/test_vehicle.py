@@ -170,16 +170,21 @@ def test_loads_are_independent_copies_and_see_a_changed_file(tmp_path):
     p.write_text("<mujoco><worldbody><body name='auv'><freejoint/><geom size='0.1'/>"
                  "<geom size='0.2' pos='1 0 0'/></body></worldbody></mujoco>")
     assert Vehicle.load(p).model.ngeom == 2
-    # the same size, a new modification time: compiled again (geom size 0.2 -> 0.3)
+    _edits_are_seen(p, lambda: Vehicle.load(p).model.geom_size[1][0])
+
+
+def _edits_are_seen(p, size):
+    """Edit the second geom's size of ``p`` (0.2) twice and check that ``size()`` reads each
+    version: the same file size with a new modification time (0.2 -> 0.3), then the same
+    time with a new size (0.3 -> 0.35). The times are set, whatever the clock's tick."""
     st = p.stat()
     p.write_text(p.read_text().replace("0.2", "0.3"))
-    os.utime(p, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000))   # whatever the clock's tick
-    assert Vehicle.load(p).model.geom_size[1][0] == pytest.approx(0.3)
-    # the same modification time, a new size: compiled again
+    os.utime(p, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000))
+    assert size() == pytest.approx(0.3)
     st = p.stat()
     p.write_text(p.read_text().replace("0.3", "0.35"))
     os.utime(p, ns=(st.st_atime_ns, st.st_mtime_ns))
-    assert Vehicle.load(p).model.geom_size[1][0] == pytest.approx(0.35)
+    assert size() == pytest.approx(0.35)
 
 
 def test_the_physics_only_model_sees_a_changed_file(tmp_path):
@@ -191,14 +196,7 @@ def test_the_physics_only_model_sees_a_changed_file(tmp_path):
     def size():
         return Vehicle.load(p).physics_only().model.geom_size[1][0]
     assert size() == pytest.approx(0.2)
-    st = p.stat()
-    p.write_text(p.read_text().replace("0.2", "0.3"))     # the same size, a new time
-    os.utime(p, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000))   # whatever the clock's tick
-    assert size() == pytest.approx(0.3)
-    st = p.stat()
-    p.write_text(p.read_text().replace("0.3", "0.35"))    # the same time, a new size
-    os.utime(p, ns=(st.st_atime_ns, st.st_mtime_ns))
-    assert size() == pytest.approx(0.35)
+    _edits_are_seen(p, size)
 
 
 def test_plant_simulates_a_copy_of_the_vehicle_and_matches_model_path():
