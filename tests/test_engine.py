@@ -566,3 +566,81 @@ def test_set_params_equals_a_fresh_plant():
     _same_rows(a, b)
     with pytest.raises(ValueError, match="AUVParams"):
         plant.set_params("heavy")
+
+
+def _timed(plant) -> tuple[int, float]:
+    """MuJoCo's timers of ``plant`` over its last run: the stages timed and their seconds."""
+    import mujoco
+    timers = [plant.data.timer[i] for i in range(mujoco.mjtTimer.mjNTIMER)]
+    return sum(int(t.number) for t in timers), sum(float(t.duration) for t in timers)
+
+
+def test_mujocos_timers_are_off_inside_the_compiled_loop_and_only_there():
+    """While the compiled loop runs, MuJoCo's profiling clock (mjcb_time, the mujoco
+    package's own at import) is a compiled zero (armftc.engine.timers): every stage is
+    still counted, none timed, and the package's clock is back afterwards. timers.keep(True)
+    keeps them timing; a callback the user set is neither replaced nor removed. A loop that
+    left the zero installed, or replaced the user's clock, fails here; so does one that
+    never turned the timers off."""
+    import ctypes
+
+    import mujoco
+
+    from armftc.engine import timers
+    plant = armftc.make_plant("mujoco")
+
+    def run():
+        plant.reset(eta=armftc.Helix()(0.0).eta)
+        for i in range(mujoco.mjtTimer.mjNTIMER):
+            plant.data.timer[i].number = 0
+            plant.data.timer[i].duration = 0.0
+        armftc.simulate(plant, make_controller("armftc"), armftc.Helix(), 0.05, reset=False)
+        return _timed(plant)
+
+    assert mujoco.get_mjcb_time() is None
+    counted, seconds = run()
+    assert counted > 0 and seconds == 0.0
+    assert mujoco.get_mjcb_time() is None
+    timers.keep(True)
+    try:
+        counted, seconds = run()
+    finally:
+        timers.keep(False)
+    assert counted > 0 and seconds > 0.0
+    ticks = [0]
+
+    def clock():
+        ticks[0] += 1
+        return float(ticks[0])
+
+    users = ctypes.CFUNCTYPE(ctypes.c_double)(clock)
+    mujoco.set_mjcb_time(users)
+    try:
+        counted, seconds = run()
+        assert mujoco.get_mjcb_time() is users
+    finally:
+        mujoco.set_mjcb_time(None)
+    assert counted > 0 and seconds > 0.0 and ticks[0] >= 2 * 50
+
+
+def test_mujocos_timers_are_off_inside_the_lockstep_engine():
+    """The lockstep engine's kernels (a vector controller's periods, an environment's
+    steps) run with MuJoCo's timers off too, and leave the package's clock in place."""
+    import mujoco
+
+    from armftc.sim.vector import Lockstep
+    plant = armftc.make_plant("mujoco")
+    plant.reset(eta=armftc.Helix()(0.0).eta)
+    engine = Lockstep([plant], [armftc.Helix()], 0.02)
+    try:
+        for i in range(mujoco.mjtTimer.mjNTIMER):
+            plant.data.timer[i].number = 0
+            plant.data.timer[i].duration = 0.0
+        while not engine.done:
+            engine.observe()
+            engine.advance(np.zeros((1, 4)))
+    finally:
+        engine.close()
+    counted, seconds = _timed(plant)
+    assert counted > 0 and seconds == 0.0
+    assert mujoco.get_mjcb_time() is None

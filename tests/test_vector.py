@@ -432,6 +432,43 @@ def test_a_bundle_of_another_make_is_refused():
         engine.close()
 
 
+def test_rewriting_a_packed_vehicles_ends_is_packing_it_anew():
+    """simulate packs its vehicle once and, for each later span of control steps, rewrites
+    only the Span and the Outputs (packed.pack_ends): the tables must then be what packing
+    the whole new bundle writes, every slot (a Span or Outputs leaf written to the wrong
+    slot, or one left stale, differs here), and a wrong array is still refused."""
+    from armftc.engine import packed
+    plant = make_vehicle_plant("mujoco")[0]
+    engine = Lockstep([plant], [armftc.Helix()], 0.1)
+    try:
+        b = engine._bundles[0]
+        span = b.span._replace(k0=7, k1=19, n_rows=40, decimation=3, t0=0.25, control_dt=0.002,
+                               substeps=2, dt=0.001, steps=np.zeros(1, dtype=np.int64))
+        out = b.out._replace(c_ext=b.out.c_ext.copy(), reach_threshold=0.375,
+                             capsize_rad=1.25, rows=np.zeros((14, b.out.rows.shape[1])),
+                             row0=5, acc=b.out.acc.copy(), buf=b.out.buf.copy())
+        moved = b._replace(span=span, out=out)
+        rewritten, anew = packed.tables(1), packed.tables(1)
+        packed.pack(b, rewritten, 0)
+        packed.pack_ends(span, out, rewritten, 0)
+        packed.pack(moved, anew, 0)
+        for got, want in zip(rewritten, anew):
+            np.testing.assert_array_equal(got, want)
+        assert not all(np.array_equal(x, y) for x, y in zip(anew, _packed(b)))
+        with pytest.raises(ValueError, match="array 62 is float32 1-D, expected float64"):
+            packed.pack_ends(span, out._replace(buf=np.zeros(96, dtype=np.float32)),
+                             rewritten, 0)
+    finally:
+        engine.close()
+
+
+def _packed(bundle):
+    from armftc.engine import packed
+    tabs = packed.tables(1)
+    packed.pack(bundle, tabs, 0)
+    return tabs
+
+
 def test_the_observation_is_its_documented_layout():
     """The task's observation (docs/rl.md, OBS_NAMES) of three vehicles, each column built
     here from its definition: the position error and the reference's velocity and

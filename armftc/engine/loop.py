@@ -32,6 +32,7 @@ import numpy as np
 from armftc.engine import effects as E
 from armftc.engine import kernels as K
 from armftc.engine._base import _jit
+from armftc.engine.packed import vehicle
 
 import numba as nb
 
@@ -350,17 +351,32 @@ def closed_loop(span, plant, law, la, sig, out):
     return ST_OK, span.k1
 
 
-# closed_loop with armftc's own laws fixed: module-level kernels that numba caches on disk.
-# A law passed as an argument (a user's compiled controller) makes the loop's signature hold
-# a function type, which numba's cache cannot key on: that loop compiles in every process.
+# The loop as simulate runs it: the vehicle's bundle rebuilt from row 0 of the packed
+# tables ``vs`` (armftc.engine.packed), whose arrays carry no reference count. Handed over
+# as numba arrays, each of the bundle's 63 arrays is reference-counted on the way into
+# every kernel that takes it, an atomic operation; the placeholder arrays every plant
+# shares (the 4-DOF plant's on a MuJoCo plant, no navigation, ...) are counted by every
+# thread of a batch at once, so that their counters' cache lines bounce between the
+# cores: a third of a batch's time on two threads went there.
+@nb.njit(nogil=True, error_model="numpy")
+def closed_loop_packed(vs, law):
+    """:func:`closed_loop` of the vehicle in row 0 of ``vs`` with the compiled ``law``."""
+    v = vehicle(vs, 0)
+    return closed_loop(v.span, v.plant, law, v.la, v.sig, v.out)
+
+
+# closed_loop_packed with armftc's own laws fixed: module-level kernels that numba caches on
+# disk. A law passed as an argument (a user's compiled controller) makes the loop's
+# signature hold a function type, which numba's cache cannot key on: that loop compiles in
+# every process.
 @_jit
-def closed_loop_armftc(span, plant, la, sig, out):
-    return closed_loop(span, plant, K.armftc_law, la, sig, out)
+def closed_loop_armftc(vs):
+    return closed_loop_packed(vs, K.armftc_law)
 
 
 @_jit
-def closed_loop_rise(span, plant, la, sig, out):
-    return closed_loop(span, plant, K.rise_law, la, sig, out)
+def closed_loop_rise(vs):
+    return closed_loop_packed(vs, K.rise_law)
 
 
 #: the cached loop of each built-in law

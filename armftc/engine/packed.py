@@ -70,15 +70,52 @@ def pack(bundle, tabs: tuple, i: int) -> None:
     """Write ``bundle`` (a Vehicle) as row i of ``tabs`` (:func:`tables`). Raises
     ValueError for a bundle of another make: an array not C-contiguous (but the strided
     MuJoCo warning counters), of another dtype or number of dimensions."""
-    P, S, I, F = tabs
     xs = leaves(bundle)
-    arrays = [x for x in xs if isinstance(x, np.ndarray)]
-    floats = [x for x in xs if isinstance(x, (float, np.floating))]
-    ints = [x for x in xs if not isinstance(x, (np.ndarray, float, np.floating))]
-    if (len(arrays), len(ints), len(floats)) != (N_ARRAYS, N_INTS, N_FLOATS):
-        raise ValueError(f"vehicle bundle: {len(arrays)} arrays, {len(ints)} integers and "
-                         f"{len(floats)} floats, expected {N_ARRAYS}, {N_INTS} and {N_FLOATS}")
-    for a, x in enumerate(arrays):
+    counts = _counts(xs)
+    if counts != (N_ARRAYS, N_INTS, N_FLOATS):
+        raise ValueError(f"vehicle bundle: {counts[0]} arrays, {counts[1]} integers and "
+                         f"{counts[2]} floats, expected {N_ARRAYS}, {N_INTS} and {N_FLOATS}")
+    _write(xs, tabs, i, 0, 0, 0)
+
+
+def pack_ends(span, out, tabs: tuple, i: int) -> None:
+    """Rewrite only the Span and the Outputs of row i, the first and the last parts of a
+    Vehicle bundle, leaving the rest as :func:`pack` wrote it: what changes from one span
+    of control steps to the next (which steps, the rows, the statistics) at a fraction of
+    the cost of packing all 63 arrays again."""
+    _write(leaves(span), tabs, i, 0, 0, 0)
+    xs = leaves(out)
+    a, n, f = _counts(xs)
+    _write(xs, tabs, i, N_ARRAYS - a, N_INTS - n, N_FLOATS - f)
+
+
+def _kind(x) -> int:
+    """0 for an array, 1 for an integer (or flag), 2 for a float."""
+    if isinstance(x, np.ndarray):
+        return 0
+    return 2 if isinstance(x, (float, np.floating)) else 1
+
+
+def _counts(xs) -> tuple:
+    kinds = [_kind(x) for x in xs]
+    return kinds.count(0), kinds.count(1), kinds.count(2)
+
+
+def _write(xs, tabs, i, a0, n0, f0) -> None:
+    """The leaves ``xs`` into row i, the arrays from slot a0, the integers from n0, the
+    floats from f0, each array checked against the slot's dtype and dimensions."""
+    P, S, I, F = tabs
+    a, n, f = a0, n0, f0
+    for x in xs:
+        kind = _kind(x)
+        if kind == 1:
+            I[i, n] = int(x)
+            n += 1
+            continue
+        if kind == 2:
+            F[i, f] = x
+            f += 1
+            continue
         want = _ARRAYS[a]
         if (x.dtype, x.ndim) != want:
             raise ValueError(f"vehicle bundle: array {a} is {x.dtype} {x.ndim}-D, expected "
@@ -94,8 +131,7 @@ def pack(bundle, tabs: tuple, i: int) -> None:
             shape = (x.shape[0], step)
         P[i, a] = x.ctypes.data
         S[i, 2 * a], S[i, 2 * a + 1] = shape
-    I[i] = [int(x) for x in ints]
-    F[i] = floats
+        a += 1
 
 
 _F, _I = np.dtype(np.float64), np.dtype(np.int64)

@@ -12,6 +12,7 @@ import numpy as np
 
 from armftc.engine import layout as Y
 from armftc.engine import loop as L
+from armftc.engine import packed, timers
 
 __all__ = ["Fused", "controller_args", "extra_widths"]
 
@@ -61,6 +62,7 @@ class Fused:
                                  *(L.NO_NAV if nav is None else nav))
         self.buf = np.zeros(Y.BUF_SIZE)
         self.steps = np.zeros(1, dtype=np.int64)
+        self._vs = self._bundle = None
 
     @classmethod
     def build(cls, plant, controller, reference, noise=None, nav=None) -> "Fused | None":
@@ -88,14 +90,24 @@ class Fused:
         plant = self.plant
         self.steps[0] = plant.steps_taken
         c = self.cargs
+        span = Y.Span(k0, k1, n_rows, decimation, t0, control_dt, substeps, plant.dt,
+                      self.steps)
+        out = Y.Outputs(self.c_ext, reach_threshold, capsize_rad, rows, row0, acc, self.buf)
+        if self._vs is None:
+            # the bundle as one row of the packed tables (armftc.engine.packed), kept with
+            # its arrays alive in self: from the next span on, only its ends are rewritten
+            self._bundle = Y.Vehicle(span, self.pargs,
+                                     Y.LawArgs(c.params, c.state, self.tel_idx, self.s_lo),
+                                     self.signals, out)
+            self._vs = packed.tables(1)
+            packed.pack(self._bundle, self._vs, 0)
+        else:
+            self._bundle = self._bundle._replace(span=span, out=out)
+            packed.pack_ends(span, out, self._vs, 0)
         loop = L.BUILTIN_LOOPS.get(c.law)
-        law = () if loop is not None else (c.law,)
-        loop = L.closed_loop if loop is None else loop
-        status, k = loop(
-            Y.Span(k0, k1, n_rows, decimation, t0, control_dt, substeps, plant.dt, self.steps),
-            self.pargs, *law, Y.LawArgs(c.params, c.state, self.tel_idx, self.s_lo),
-            self.signals,
-            Y.Outputs(self.c_ext, reach_threshold, capsize_rad, rows, row0, acc, self.buf))
+        with timers.off():
+            status, k = loop(self._vs) if loop is not None else \
+                L.closed_loop_packed(self._vs, c.law)
         b = self.buf
         steps = int(self.steps[0])
         if status in (Y.ST_MUJOCO_WARNING, Y.ST_NOT_POSITIVE_DEFINITE):

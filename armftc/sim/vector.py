@@ -240,13 +240,18 @@ class Lockstep:
         return self.k >= self.n_rows or not self.active.any()
 
     def _each(self, fn, *args):
-        if self._pool is None:
-            lo, hi = self._slices[0]
-            fn(self._vs, lo, hi, *args)
-            return
-        futures = [self._pool.submit(fn, self._vs, lo, hi, *args) for lo, hi in self._slices]
-        for f in futures:
-            f.result()
+        """``fn`` (a kernel of armftc.engine.lockstep) over every thread's slice of the
+        vehicles, MuJoCo's timers off (armftc.engine.timers)."""
+        from armftc.engine import timers
+        with timers.off():
+            if self._pool is None:
+                lo, hi = self._slices[0]
+                fn(self._vs, lo, hi, *args)
+                return
+            futures = [self._pool.submit(fn, self._vs, lo, hi, *args)
+                       for lo, hi in self._slices]
+            for f in futures:
+                f.result()
 
     def observe(self):
         """The read-out of the current control step: (states, references) as the
