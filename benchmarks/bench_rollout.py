@@ -9,8 +9,11 @@ Both step the 6-DOF paper vehicle's physics-only model (what a batch steps:
 batch runs the whole closed loop (the built-in law at 1 kHz, the hydrodynamics: added mass,
 drag, restoring forces, the paper's disturbance, the statistics); ``mujoco.rollout`` only
 MuJoCo's step of the bare rigid body under gravity (no controller, no water), so the ratio
-says what the closed loop costs on top of MuJoCo's step. Also printed: the rollout of the
-full model (the visual geoms' kinematics each step).
+says what the closed loop costs on top of MuJoCo's step. The rollout is measured twice:
+as a user's script gets it (MuJoCo timing each stage with the clock the mujoco package
+installs) and with that clock swapped for a zero, as armftc's compiled loops run
+(armftc.engine.timers), so that the second ratio compares the same MuJoCo. Also printed:
+the rollout of the full model (the visual geoms' kinematics each step).
 """
 
 from __future__ import annotations
@@ -85,17 +88,30 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--law", default="known", help="the batch's law (armftc, known, rise)")
+    ap.add_argument("--repeats", type=int, default=3,
+                    help="rounds of the three measurements, taken in turn; the best of each "
+                         "is printed (this virtual machine's speed varies from minute to "
+                         "minute)")
     a = ap.parse_args(argv)
     n, duration = (16, 2.0) if a.quick else (64, 10.0)
     params = masses(n)
-    ro = bare_rollout(params, duration, a.threads, physics_only=True)
+    from armftc.engine import timers
+    ro, ro_off, sps = [], [], []
+    for _ in range(max(1, a.repeats)):
+        ro.append(bare_rollout(params, duration, a.threads, physics_only=True))
+        with timers.off():
+            ro_off.append(bare_rollout(params, duration, a.threads, physics_only=True))
+        sps.append(batch(a.law, params, duration, a.threads))
+    ro, ro_off, sps = max(ro), max(ro_off), max(sps)
     ro_full = bare_rollout(params, duration, a.threads, physics_only=False)
-    sps = batch(a.law, params, duration, a.threads)
-    print(f"{n} vehicles x {duration:g} s, {a.threads} threads, mujoco {mujoco.__version__}")
-    print(f"mujoco.rollout, physics-only model: {ro / 1e6:.3f} M steps/s "
-          f"(full model: {ro_full / 1e6:.3f} M/s)")
+    print(f"{n} vehicles x {duration:g} s, {a.threads} threads, mujoco {mujoco.__version__}, "
+          f"best of {max(1, a.repeats)}")
+    print(f"mujoco.rollout, physics-only model: {ro / 1e6:.3f} M steps/s with the mujoco "
+          f"package's timer clock (full model: {ro_full / 1e6:.3f} M/s), {ro_off / 1e6:.3f} "
+          f"M/s without it (as armftc's loops run: armftc.engine.timers)")
     print(f"compiled batch, {a.law} at 1 kHz, the whole closed loop: {sps / 1e6:.3f} M "
-          f"vehicle-steps/s = {sps / ro:.2f} x the rollout (goal: 0.7 x)")
+          f"vehicle-steps/s = {sps / ro:.2f} x the rollout, {sps / ro_off:.2f} x the rollout "
+          f"without the clock (goal: 0.7 x)")
     return 0
 
 

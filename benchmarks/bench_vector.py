@@ -52,11 +52,13 @@ def lockstep(n, duration, threads):
     pd = VectorPD()
     runs = [BatchRun(pd) for _ in range(n)]
     simulate_batch("mujoco", runs[:2], 0.01, threads=threads)          # compile
-    t0 = time.perf_counter()
     b = simulate_batch("mujoco", runs, duration, threads=threads,
                        run=armftc.RunOptions(decimation=100))
-    total = time.perf_counter() - t0
-    return b.control_steps / b.wall_s, b.control_steps / total, b.wall_s, total
+    # the engine's periods (observe, the controller's call, advance: fly's loop, whose
+    # wall every result's metrics hold) against simulate_batch's wall, which also builds
+    # the N plants and the engine
+    periods = b.results[0].metrics["wall_time_s"]
+    return b.control_steps / periods, b.control_steps / b.wall_s, periods, b.wall_s
 
 
 def fallback(n, duration, threads):
@@ -116,8 +118,8 @@ def main(argv=None):
     n, dur = (256, 0.5) if a.quick else (1024, 2.0)
     sps, sps_total, wall, total = lockstep(n, dur, a.threads)
     print(f"lockstep, 6-DOF, N={n}, NumPy PD at 1 kHz: {sps / 1e6:.3f} M vehicle-steps/s "
-          f"({wall:.2f} s; {sps_total / 1e6:.3f} M/s with building the {n} plants, "
-          f"{total:.2f} s)")
+          f"over the engine's periods ({wall:.2f} s); {sps_total / 1e6:.3f} M/s with "
+          f"building the {n} plants and the engine ({total:.2f} s)")
     fb = fallback(min(n, 16), 0.5 if a.quick else 1.0, a.threads)
     print(f"per-vehicle Python fallback, same law: {fb / 1e6:.4f} M vehicle-steps/s "
           f"(lockstep {sps / fb:.0f} times faster)")

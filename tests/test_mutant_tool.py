@@ -33,7 +33,8 @@ def test_a_mutant_recompiles_its_module_and_every_caller_above_it(tool):
     # signals is reached through kernels' re-export by everything that uses kernels
     assert {"model4", "mujoco_step", "laws", "kernels", "effects", "loop", "lockstep"} \
         <= tool.stale_modules("armftc/engine/signals.py")
-    assert tool.stale_modules("armftc/engine/packed.py") == {"packed", "lockstep"}
+    # the closed loop and the lockstep engine both rebuild their vehicles from the tables
+    assert tool.stale_modules("armftc/engine/packed.py") == {"packed", "loop", "lockstep"}
     assert tool.stale_modules("armftc/engine/lockstep.py") == {"lockstep"}
     assert "allocation" not in tool.stale_modules("armftc/engine/effects.py")
 

@@ -10,6 +10,9 @@ import numba as nb
 from armftc.engine import _capi
 
 _jit = nb.njit(cache=True, nogil=True, error_model="numpy")
+#: the same, inlined into its callers by numba (a hot kernel that takes whole bundles: passed
+#: to a function, each of their arrays is copied field by field and reference-counted)
+_inline = nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 _TWO_PI = 2.0 * math.pi
 
 mj_step1 = _capi.mj_step1

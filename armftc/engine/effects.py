@@ -19,7 +19,7 @@ import numpy as np
 
 from armftc.engine.allocation import allocate
 from armftc.engine import kernels as K
-from armftc.engine._base import _jit
+from armftc.engine._base import _inline, _jit
 
 _M32 = 0xFFFFFFFF
 
@@ -324,7 +324,7 @@ __all__ = ["seed_state", "rng_next32", "rng_uniform", "rng_normal", "current_beg
 # ----------------------------------------------------------------------------- plant steps
 
 
-@_jit
+@_inline
 def actuate(fx, tau, tau_max, rpy, p, q):
     """The actuator stage of a plant step. Ideal: tau_a = the clip of tau at tau_max, and
     the body force to apply (aux[8:12]) is tau_a. Thrusters: the set-points ``ctrl`` from
@@ -353,7 +353,7 @@ def actuate(fx, tau, tau_max, rpy, p, q):
         phys[i] = tau_a[i]
 
 
-@_jit
+@_inline
 def mj_step_full(mj, t, tau, tau_max, tau_u, dt, fx):
     """One step, from time t, of the MuJoCo plant ``mj`` (the Mujoco bundle of
     armftc.engine.layout) with its effects ``fx`` (MujocoPlant.effects): the thruster faults

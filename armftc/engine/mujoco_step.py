@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from armftc.engine._base import (_TWO_PI, _jit, mj_fullM, mj_fwdActuation, mj_jac, mj_jacDot,
+from armftc.engine._base import (_TWO_PI, _inline, _jit, mj_fullM, mj_fwdActuation, mj_jac, mj_jacDot,
                                  mj_step1, mj_step2, mju_cholFactor, mju_cholSolve)
 from armftc.engine.layout import (HP_ADDED_MASS, HP_B, HP_B_OVER_G, HP_LINEAR, HP_QUADRATIC,
                                   MjWorkspace)
@@ -114,13 +114,13 @@ def mj_workspace(nv: int) -> tuple[np.ndarray, ...]:
     return MjWorkspace(*out)
 
 
-@_jit
+@_inline
 def mj_nu6(wsv):
     """The body velocity [u, v, w, p, q, r] held in the workspace (a view)."""
     return wsv[8][5]
 
 
-@_jit
+@_inline
 def mj_yaw(wsv):
     """The continuous yaw held in the workspace."""
     return wsv[9][3]
@@ -158,7 +158,7 @@ def mj_read_state(body, qvel, xmat, nv, wsv):
     small[3] = yaw + ((raw - yaw + math.pi) % _TWO_PI - math.pi)
 
 
-@_jit
+@_inline
 def mj_prepare(ma, da, body, qvel, xpos, xmat, nv, wsv):
     """``mj_step1`` at the current state (kinematics, inertia, bias forces: everything before
     the applied force) and the read-outs of it: T, nu6, the world velocity, the continuous
@@ -172,7 +172,7 @@ def mj_prepare(ma, da, body, qvel, xpos, xmat, nv, wsv):
 from armftc.engine.layout import ENV_ACTUATED, ENV_SIZE, ENV_XFRC  # noqa: F401,E402
 
 
-@_jit
+@_inline
 def mj_plant_step(mj, tau, tau_u):
     """One step of the MuJoCo plant ``mj`` (the Mujoco bundle of armftc.engine.layout;
     MujocoPlant, docs/model.md section 8) under the applied body command tau (4,) and the
