@@ -357,7 +357,7 @@ def closed_loop(span, plant, law, la, sig, out):
 # every kernel that takes it, an atomic operation; the placeholder arrays every plant
 # shares (the 4-DOF plant's on a MuJoCo plant, no navigation, ...) are counted by every
 # thread of a batch at once, so that their counters' cache lines bounce between the
-# cores: a third of a batch's time on two threads went there.
+# cores: a quarter of a batch's time went there, and two threads ran 1.1 times one.
 @nb.njit(nogil=True, error_model="numpy")
 def closed_loop_packed(vs, law):
     """:func:`closed_loop` of the vehicle in row 0 of ``vs`` with the compiled ``law``."""

@@ -8,8 +8,9 @@ import math
 
 import numpy as np
 
-from armftc.engine._base import (_TWO_PI, _inline, _jit, mj_fullM, mj_fwdActuation, mj_jac, mj_jacDot,
-                                 mj_step1, mj_step2, mju_cholFactor, mju_cholSolve)
+from armftc.engine._base import (_TWO_PI, _inline, _jit, mj_fullM, mj_fwdActuation, mj_jac,
+                                 mj_jacDot, mj_step1, mj_step2, mju_cholFactor,
+                                 mju_cholSolve)
 from armftc.engine.layout import (HP_ADDED_MASS, HP_B, HP_B_OVER_G, HP_LINEAR, HP_QUADRATIC,
                                   MjWorkspace)
 from armftc.engine.signals import world_to_body

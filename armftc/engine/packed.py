@@ -1,4 +1,5 @@
-"""The lockstep engine's vehicles as rows of four tables instead of a list of bundles.
+"""The engine's vehicles as rows of four tables instead of bundles of numba arrays (the
+lockstep engine's N vehicles, and the one vehicle of ``simulate``'s compiled loop).
 
 A :data:`~armftc.engine.layout.Vehicle` bundle is a tree of named tuples holding 63 arrays
 and 21 numbers. Fetched from a numba typed List, every array in it is reference-counted

@@ -2,13 +2,14 @@
 
 MuJoCo times every stage of every step (``MjData.timer``) through the process-wide callback
 ``mjcb_time``, which the ``mujoco`` Python package sets to a clock of its own at import
-(``clock_gettime``, a few dozen calls a step). On the 2-core reference machine (a virtual
+(``clock_gettime``, called at the start and the end of every stage it times). On the 2-core reference machine (a virtual
 one) that is about 0.9 us of the 2.4 us MuJoCo takes for a step of the vehicle, and with
 two threads more (``mujoco.rollout`` of the vehicle on two threads: 0.66 M steps/s with
 the clock, 1.02 M/s without). Nothing in armftc reads the timers, so while a
 compiled loop runs (a span of ``simulate``, a batch's vehicle, a lockstep period) the
 callback is a compiled function returning 0: the physics is the same, bit for bit (the
-timers are only written, never read, by MuJoCo), and ``MjData.timer`` stays at zero.
+timers are only written, never read, by MuJoCo), and ``MjData.timer`` counts every
+stage but times none (its durations stay 0).
 
 Only MuJoCo's default is replaced: a callback the user set (``mujoco.set_mjcb_time``) is
 left alone, and the default comes back when the last loop running in the process returns.
