@@ -426,7 +426,8 @@ def test_a_bundle_of_another_make_is_refused():
         with pytest.raises(ValueError, match="array 61 is not contiguous"):
             packed.pack(bad, tabs, 0)
         bad = b._replace(out=b.out._replace(row0=0.5))
-        with pytest.raises(ValueError, match="15 integers and 6 floats, expected 63, 16 and 5"):
+        with pytest.raises(ValueError, match="vehicle bundle: 63 arrays, 15 integers and 6 "
+                                             "floats, expected 63, 16 and 5"):
             packed.pack(bad, tabs, 0)
     finally:
         engine.close()
