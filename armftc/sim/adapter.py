@@ -62,7 +62,7 @@ class Fused:
                                  *(L.NO_NAV if nav is None else nav))
         self.buf = np.zeros(Y.BUF_SIZE)
         self.steps = np.zeros(1, dtype=np.int64)
-        self._vs = self._bundle = None
+        self._vs = None
 
     @classmethod
     def build(cls, plant, controller, reference, noise=None, nav=None) -> "Fused | None":
@@ -94,15 +94,14 @@ class Fused:
                       self.steps)
         out = Y.Outputs(self.c_ext, reach_threshold, capsize_rad, rows, row0, acc, self.buf)
         if self._vs is None:
-            # the bundle as one row of the packed tables (armftc.engine.packed), kept with
-            # its arrays alive in self: from the next span on, only its ends are rewritten
-            self._bundle = Y.Vehicle(span, self.pargs,
-                                     Y.LawArgs(c.params, c.state, self.tel_idx, self.s_lo),
-                                     self.signals, out)
+            # the bundle as one row of the packed tables (armftc.engine.packed): its middle
+            # arrays live as long as self (pargs, cargs, signals), the span's and outputs'
+            # as long as this call; from the next span on, only its ends are rewritten
             self._vs = packed.tables(1)
-            packed.pack(self._bundle, self._vs, 0)
+            packed.pack(Y.Vehicle(span, self.pargs,
+                                  Y.LawArgs(c.params, c.state, self.tel_idx, self.s_lo),
+                                  self.signals, out), self._vs, 0)
         else:
-            self._bundle = self._bundle._replace(span=span, out=out)
             packed.pack_ends(span, out, self._vs, 0)
         loop = L.BUILTIN_LOOPS.get(c.law)
         with timers.off():
