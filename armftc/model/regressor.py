@@ -21,6 +21,8 @@ Column map (1-based, c = cos psi, s = sin psi, a = eta_ddot_r, v = eta_dot_r, q 
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from armftc.model.params import AUVParams
@@ -78,9 +80,12 @@ def heave_cross_fit(params: AUVParams, u, w) -> float:
     return float(basis @ target) / denom
 
 
+@functools.lru_cache(maxsize=4)
 def _helix_body_velocity(n: int = 1000):
     """Body-frame u, w along one period of the paper's helix reference (project default
-    operating region for the row-3 fit)."""
+    operating region for the row-3 fit). Computed once per ``n`` (read-only arrays): every
+    :func:`known_phi` of a campaign's vehicles fits against the same samples, and sampling
+    the reference point by point cost 9 ms a vehicle."""
     from armftc.model.references import Helix
 
     ref = Helix()
@@ -91,6 +96,8 @@ def _helix_body_velocity(n: int = 1000):
         c, s = np.cos(smp.eta[3]), np.sin(smp.eta[3])
         u[i] = c * smp.eta_dot[0] + s * smp.eta_dot[1]
         w[i] = smp.eta_dot[2]
+    u.flags.writeable = False
+    w.flags.writeable = False
     return u, w
 
 
