@@ -349,3 +349,82 @@ def test_mujoco_4dof_reproduces_simplified_plant_on_closed_loop_helix():
     assert np.abs(mj.tau_applied - np_.tau_applied).max() < 0.05 * P.tau_max[0]
     # and both track: the final error is small
     assert np.abs(np_.e[-1]).max() < 0.05 and np.abs(mj.e[-1]).max() < 0.05
+
+
+# --------------------------------------------------------------------- the free body's closed form
+def _twin_plants(**kw):
+    """The same free body twice: stepped in closed form, and through MuJoCo's Jacobians,
+    their rate, the mass matrix and the q-space solve (free_closed_form off)."""
+    fast, slow = MujocoPlant(**kw), MujocoPlant(**kw)
+    assert fast.free_closed_form
+    slow.free_closed_form = False
+    return fast, slow
+
+
+@pytest.mark.parametrize("case", ["paper", "qfrc path, current", "thrusters, current"])
+def test_the_free_bodys_closed_form_steps_as_the_jacobians_do(case):
+    """T = diag(R^T, I), T_dot qvel = [-(omega x v); 0] and the constant body-frame mass
+    matrix (mujoco_step's free-body section) against the general path on the same states:
+    tumbling (roll and pitch rates), under a current that accelerates, thrusters and both
+    wrench paths. Any wrong sign or block of the closed form moves qacc by far more than the
+    round-off between the two solves."""
+    from armftc.vehicles.actuators import Thrusters
+    from armftc.vehicles.vehicle import Vehicle
+    from armftc.model.environment import Current
+    kw = dict(disturbance=armftc.PaperDisturbance())
+    if case == "qfrc path, current":
+        kw.update(wrench="qfrc", current=Current((0.3, -0.2, 0.1), time_constant=2.0,
+                                                   sigma=0.2, seed=3))
+    elif case == "thrusters, current":
+        v = Vehicle.preset("bluerov2-heavy")
+        kw = dict(vehicle=v, thrusters=Thrusters.from_vehicle(v),
+                  current=Current((0.2, -0.1, 0.0), time_constant=1.0, sigma=0.1, seed=1))
+    fast, slow = _twin_plants(**kw)
+    nu0 = np.array([0.4, -0.3, 0.2, 0.5, -0.4, 0.6])
+    for p in (fast, slow):
+        p.reset(eta=(0.0, 1.0, -0.5, 0.7), nu=nu0)
+    np.testing.assert_allclose(fast.data.qvel, slow.data.qvel, rtol=0, atol=1e-15)
+    rng = np.random.default_rng(7)
+    moved = 0.0
+    for _ in range(400):
+        tau = rng.uniform(-150, 150, 4)
+        fast.step(tau)
+        slow.step(tau)
+        np.testing.assert_allclose(fast.qacc_solved, slow.qacc_solved, rtol=1e-11, atol=1e-11)
+        np.testing.assert_allclose(fast.data.qacc, fast.qacc_solved, rtol=1e-11, atol=1e-11)
+        np.testing.assert_allclose(fast.nu6, slow.nu6, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(fast.data.xfrc_applied, slow.data.xfrc_applied,
+                                   rtol=1e-11, atol=1e-10)
+        np.testing.assert_allclose(fast.data.qfrc_applied, slow.data.qfrc_applied,
+                                   rtol=1e-11, atol=1e-10)
+        moved = max(moved, abs(fast.rpy[0]), abs(fast.rpy[1]))
+    assert moved > 0.1                        # it did roll or pitch: the rotation blocks count
+    if case == "qfrc path, current":
+        assert np.abs(fast.data.qfrc_applied).max() > 1.0
+    else:
+        assert np.abs(fast.data.xfrc_applied).max() > 1.0
+
+
+def test_the_free_bodys_factor_is_the_body_frame_mass_matrix():
+    """The factor the closed form solves with is M_RB + M_A about the origin, in the body
+    frame (Fossen eq. 3.44, AUVParams.mass_matrix), whatever the yaw the plant was reset
+    at, and it follows set_params."""
+    plant = MujocoPlant()
+    for psi, params in ((0.0, P), (2.5, dataclasses.replace(P, mass=P.mass * 1.2,
+                                                               cg=(0.01, -0.02, 0.08)))):
+        if params is not P:
+            plant.set_params(params)
+        plant.reset(eta=(1.0, 2.0, 3.0, psi))
+        L = np.tril(plant._wsv.mass)
+        np.testing.assert_allclose(L @ L.T, params.mass_matrix, rtol=1e-13, atol=1e-12)
+
+
+def test_which_bodies_step_in_closed_form():
+    """Only a free body whose dofs are the free joint's, without armature (with it, M_RB
+    would turn with the body); the 4-DOF model steps through the Jacobians."""
+    from armftc.vehicles.vehicle import Vehicle
+    assert MujocoPlant().free_closed_form
+    assert not MujocoPlant(dof=4).free_closed_form
+    v = Vehicle.load()
+    v.model.dof_armature[:3] = 0.5
+    assert not MujocoPlant(vehicle=v).free_closed_form

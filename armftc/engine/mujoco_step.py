@@ -153,24 +153,108 @@ def mj_read_state(body, qvel, xmat, nv, wsv):
         for j in range(nv):
             acc += jacp[k, j] * qvel[j]
         small[k] = acc
-    R = xmat[body]
+    _track_yaw(xmat[body], small)
+
+
+@_jit
+def _track_yaw(R, small):
+    """The continuous yaw small[3] moved to the heading of R, unwrapped."""
     raw = math.atan2(R[3], R[0])
     yaw = small[3]
     small[3] = yaw + ((raw - yaw + math.pi) % _TWO_PI - math.pi)
 
 
+# ----------------------------------------------------------------------------- a free body
+# One free body (its free joint at the body origin, dofs 0-5, no armature; the plant checks:
+# MujocoPlant.free_closed_form) has qvel = [v (world velocity of the origin), omega (body
+# frame)], so that T = diag(R^T, I), T_dot qvel = [-(omega x R^T v); 0], and the body-frame
+# rigid-body mass matrix M_RB = T^-T M_q T^-1 is constant: the coupled solve
+# (M_q + T^T M_A T) qacc = T^T (w - M_A b) + qfrc_other becomes
+# (M_RB + M_A) x = w - M_A b + T^-T qfrc_other with x = T qacc, one solve with a factor made
+# once per reset. No Jacobian, no Jacobian rate, no mass matrix, no factorization per step.
+@_jit
+def mj_free_readout(body, qvel, xmat, wsv):
+    """nu6 = [R^T v; omega], the world velocity v = qvel[0:3] and the continuous yaw of a
+    free body: mj_read_state in closed form."""
+    six, small = wsv[8], wsv[9]
+    nu6 = six[5]
+    R = xmat[body]
+    for i in range(3):
+        nu6[i] = R[i] * qvel[0] + R[3 + i] * qvel[1] + R[6 + i] * qvel[2]
+        nu6[3 + i] = qvel[3 + i]
+        small[i] = qvel[i]
+    _track_yaw(R, small)
+
+
+@_jit
+def mj_free_factor(ma, da, body, xmat, added_mass, wsv):
+    """The Cholesky factor of M_RB + M_A into ``mass`` (wsv[5]), M_RB = T^-T M_q T^-1 the
+    body-frame rigid-body mass matrix at the body origin from MuJoCo's M_q at the current
+    state (constant for a free body; mj_step1 done). Returns the factor's rank (6: positive
+    definite)."""
+    jacp, jacr, jpd, jrd, T, mass, matrix, vecs, six, small, extra = wsv
+    mj_fullM(ma, da, matrix.ctypes.data)
+    R = xmat[body]
+    Ti = np.zeros((6, 6))                          # T^-1 = diag(R, I)
+    for i in range(3):
+        for j in range(3):
+            Ti[i, j] = R[3 * i + j]
+        Ti[3 + i, 3 + i] = 1.0
+    for i in range(6):
+        for j in range(6):
+            acc = 0.0
+            for k in range(6):
+                for m in range(6):
+                    acc += Ti[k, i] * matrix[k, m] * Ti[m, j]
+            mass[i, j] = acc
+    for i in range(6):
+        mass[i, i] += added_mass[i]
+    return mju_cholFactor(mass.ctypes.data, 6, 0.0)
+
+
+@_jit
+def mj_free_solve(mass, R, nu, a, w, qfrc_other, rhs, qacc, nu_dot, wtmp):
+    """The coupled solve of a free body (section above), b = [-(omega x nu_v); 0] from nu:
+    nu_dot = x + b, qacc = T^-1 x = [R x_v; x_omega], and wtmp = w - M_A nu_dot (the
+    body-frame wrench that reaches the body)."""
+    u, v, ww, p, q, r = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
+    b0 = -(q * ww - r * v)
+    b1 = -(r * u - p * ww)
+    b2 = -(p * v - q * u)
+    for i in range(3):
+        rhs[i] = (w[i] + (R[i] * qfrc_other[0] + R[3 + i] * qfrc_other[1]
+                          + R[6 + i] * qfrc_other[2]))
+        rhs[3 + i] = w[3 + i] + qfrc_other[3 + i]
+    rhs[0] -= a[0] * b0
+    rhs[1] -= a[1] * b1
+    rhs[2] -= a[2] * b2
+    mju_cholSolve(nu_dot.ctypes.data, mass.ctypes.data, rhs.ctypes.data, 6)   # x
+    for i in range(3):
+        qacc[i] = R[3 * i] * nu_dot[0] + R[3 * i + 1] * nu_dot[1] + R[3 * i + 2] * nu_dot[2]
+        qacc[3 + i] = nu_dot[3 + i]
+    nu_dot[0] += b0
+    nu_dot[1] += b1
+    nu_dot[2] += b2
+    for k in range(6):
+        wtmp[k] = w[k] - a[k] * nu_dot[k]
+
+
 @_inline
-def mj_prepare(ma, da, body, qvel, xpos, xmat, nv, wsv):
+def mj_prepare(ma, da, body, qvel, xpos, xmat, nv, wsv, free):
     """``mj_step1`` at the current state (kinematics, inertia, bias forces: everything before
-    the applied force) and the read-outs of it: T, nu6, the world velocity, the continuous
-    yaw. The plant keeps this done between steps, so that a step starts from it."""
+    the applied force) and the read-outs of it: T (not on a ``free`` body), nu6, the world
+    velocity, the continuous yaw. The plant keeps this done between steps, so that a step
+    starts from it."""
     jacp, jacr, jpd, jrd, T, mass, matrix, vecs, six, small, extra = wsv
     mj_step1(ma, da)
-    _jacobian(ma, da, body, xpos, xmat, nv, jacp, jacr, T)
-    mj_read_state(body, qvel, xmat, nv, wsv)
+    if free:
+        mj_free_readout(body, qvel, xmat, wsv)
+    else:
+        _jacobian(ma, da, body, xpos, xmat, nv, jacp, jacr, T)
+        mj_read_state(body, qvel, xmat, nv, wsv)
 
 
-from armftc.engine.layout import ENV_ACTUATED, ENV_SIZE, ENV_XFRC  # noqa: F401,E402
+from armftc.engine.layout import ENV_ACTUATED, ENV_FREE, ENV_SIZE, ENV_XFRC  # noqa: F401,E402
 
 
 @_inline
@@ -195,28 +279,33 @@ def mj_plant_step(mj, tau, tau_u):
     jacp, jacr, jpd, jrd, T, mass, matrix, vecs, six, small, extra = wsv
     bb, f, wrench, wtmp, nu_dot, nu = six[0], six[1], six[2], six[3], six[4], six[5]
     nu_r, nudc, fw, mw = extra[0], extra[1], extra[2], extra[3]
-    mj_jacDot(ma, da, jpd.ctypes.data, jrd.ctypes.data, xpos[body].ctypes.data, body)
+    free = env[ENV_FREE] != 0.0
     R = xmat[body]
-    for k in range(6):
-        acc = 0.0
-        for j in range(nv):
-            acc += T[k, j] * qvel[j]
-        nu[k] = acc
-    for i in range(3):
-        ap = 0.0
-        ar = 0.0
-        for j in range(nv):
-            ap += jpd[i, j] * qvel[j]
-            ar += jrd[i, j] * qvel[j]
-        small[4 + i] = ap
-        vecs[4, i] = ar
-    for i in range(3):
-        bb[i] = R[i] * small[4] + R[3 + i] * small[5] + R[6 + i] * small[6]
-        bb[3 + i] = R[i] * vecs[4, 0] + R[3 + i] * vecs[4, 1] + R[6 + i] * vecs[4, 2]
-    u, v, w, p, q, r = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
-    bb[0] -= q * w - r * v                        # - (omega x v)
-    bb[1] -= r * u - p * w
-    bb[2] -= p * v - q * u
+    if not free:
+        # b = T_dot qvel from MuJoCo's Jacobian rate, and nu = T qvel (the free body's nu
+        # is the prepared read-out: T qvel in closed form)
+        mj_jacDot(ma, da, jpd.ctypes.data, jrd.ctypes.data, xpos[body].ctypes.data, body)
+        for k in range(6):
+            acc = 0.0
+            for j in range(nv):
+                acc += T[k, j] * qvel[j]
+            nu[k] = acc
+        for i in range(3):
+            ap = 0.0
+            ar = 0.0
+            for j in range(nv):
+                ap += jpd[i, j] * qvel[j]
+                ar += jrd[i, j] * qvel[j]
+            small[4 + i] = ap
+            vecs[4, i] = ar
+        for i in range(3):
+            bb[i] = R[i] * small[4] + R[3 + i] * small[5] + R[6 + i] * small[6]
+            bb[3 + i] = R[i] * vecs[4, 0] + R[3 + i] * vecs[4, 1] + R[6 + i] * vecs[4, 2]
+        u, v, w, p, q, r = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
+        bb[0] -= q * w - r * v                    # - (omega x v)
+        bb[1] -= r * u - p * w
+        bb[2] -= p * v - q * u
+    p, q, r = nu[3], nu[4], nu[5]
     # the water: body-frame current v_c = R^T V_c, nu_r = nu - [v_c; 0]
     for i in range(3):
         vc = R[i] * env[0] + R[3 + i] * env[1] + R[6 + i] * env[2]
@@ -243,7 +332,6 @@ def mj_plant_step(mj, tau, tau_u):
         # accelerates the water acting on the displaced volume (Froude-Krylov, at the
         # centre of buoyancy: no moment about the origin)
         wrench[i] += hp[HP_ADDED_MASS + i] * nudc[i] + hp[HP_B_OVER_G] * fw[i]
-    mj_fullM(ma, da, mass.ctypes.data)
     qfrc_other = vecs[0]
     actuated = env[ENV_ACTUATED] != 0.0
     if actuated:
@@ -252,10 +340,20 @@ def mj_plant_step(mj, tau, tau_u):
         qfrc_other[j] = qfrc_passive[j] - qfrc_bias[j]
         if actuated:
             qfrc_other[j] += qfrc_actuator[j]
-    rank = coupled_solve(nv, hp[HP_ADDED_MASS:HP_ADDED_MASS + 6], mass, T, bb, wrench,
-                         qfrc_other, (matrix, wtmp, vecs[1]), vecs[2], nu_dot, vecs[3])
-    if rank < nv:
-        return 2
+    if free:
+        mj_free_solve(mass, R, nu, hp[HP_ADDED_MASS:HP_ADDED_MASS + 6], wrench,
+                      qfrc_other, vecs[1], vecs[2], nu_dot, wtmp)
+        if env[ENV_XFRC] == 0.0:
+            for i in range(3):                   # qfrc = T^T wtmp = [R wtmp_v; wtmp_omega]
+                vecs[3, i] = R[3 * i] * wtmp[0] + R[3 * i + 1] * wtmp[1] + \
+                    R[3 * i + 2] * wtmp[2]
+                vecs[3, 3 + i] = wtmp[3 + i]
+    else:
+        mj_fullM(ma, da, mass.ctypes.data)
+        rank = coupled_solve(nv, hp[HP_ADDED_MASS:HP_ADDED_MASS + 6], mass, T, bb, wrench,
+                             qfrc_other, (matrix, wtmp, vecs[1]), vecs[2], nu_dot, vecs[3])
+        if rank < nv:
+            return 2
     if env[ENV_XFRC] != 0.0:
         # wtmp = w - M_A nu_dot, the body-frame wrench at the origin: as a world force at
         # the centre of mass and the torque about it, m + (x_origin - x_com) x F
@@ -281,7 +379,7 @@ def mj_plant_step(mj, tau, tau_u):
     for i in range(warning.shape[0]):
         if warning[i] != 0:
             return 1
-    mj_prepare(ma, da, body, qvel, xpos, xmat, nv, wsv)
+    mj_prepare(ma, da, body, qvel, xpos, xmat, nv, wsv, free)
     return 0
 
 

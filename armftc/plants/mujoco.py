@@ -36,7 +36,7 @@ import numpy as np
 
 from armftc.errors import SimulationDivergedError
 from armftc.engine import effects, kernels
-from armftc.engine.layout import SMALL_YAW, VEC_QACC
+from armftc.engine.layout import ENV_FREE, HP_ADDED_MASS, SMALL_YAW, VEC_QACC
 from armftc.model.hydrodynamics import Hydrodynamics
 from armftc.model.params import DOF4, AUVParams
 from armftc.plants.base import Plant
@@ -74,6 +74,13 @@ class MujocoPlant(Plant):
     Read-outs besides the base class's: ``nu6`` (6,) body velocity [u, v, w, p, q, r] at the
     origin (p = q = 0 on the 4-DOF model), ``model`` / ``data`` (for renderers), and
     ``qacc_solved`` (the coupled solve of the last step).
+
+    ``free_closed_form``: whether a step solves the added-mass coupling in closed form (a
+    free body, its free joint the model's only joint, at the body origin, without armature:
+    T = diag(R^T, I) and the body-frame mass matrix is constant, factored at each reset;
+    armftc.engine.mujoco_step) rather than through MuJoCo's Jacobians, their rate and the
+    joint-space mass matrix each step. The two agree to round-off; set it False and reset
+    to step through the Jacobians.
 
     Raises:
       ValueError: bad ``dof``, missing or malformed model file, a model without the body.
@@ -128,6 +135,7 @@ class MujocoPlant(Plant):
         self._env[kernels.ENV_XFRC] = 1.0 if wrench == "xfrc" else 0.0
         self._env[kernels.ENV_ACTUATED] = 1.0 if model.nu > 0 else 0.0
         self._mjx = (self._env, d.xfrc_applied, d.xipos, d.qfrc_actuator)
+        self.free_closed_form = self._is_free_body()
         if thrusters is not None and (thrusters.n != model.nu):
             raise ValueError(f"thrusters: {thrusters.n} thrusters for a model with {model.nu} "
                              f"actuators")
@@ -137,6 +145,18 @@ class MujocoPlant(Plant):
         self._buf = np.zeros(16)                  # eta, eta_dot, nu4, rpy of the read-out
         self._bias0 = (model.actuator_biastype.copy(), model.actuator_biasprm.copy())
         self.reset()
+
+    def _is_free_body(self) -> bool:
+        """Whether the body steps in closed form (armftc.engine.mujoco_step, "a free body"):
+        the model's only joint is the body's free joint, at its origin, on dofs 0-5, without
+        armature (which would make the body-frame mass matrix depend on the attitude)."""
+        m, b = self.model, self._body
+        if self.dof != 6 or m.nv != 6 or m.njnt != 1 or m.body_jntnum[b] != 1:
+            return False
+        j = int(m.body_jntadr[b])
+        return bool(m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE and m.jnt_dofadr[j] == 0
+                    and m.body_parentid[b] == 0 and not np.any(m.jnt_pos[j])
+                    and not np.any(m.dof_armature))
 
     def set_params(self, params) -> None:
         """Simulate another vehicle on the same model: write the rigid body of ``params``
@@ -196,8 +216,12 @@ class MujocoPlant(Plant):
             a[...] = 0.0
         self._set_yaw(psi)
         self.prepare()                            # T of the new pose
-        rows = list(range(6)) if self.dof == 6 else list(DOF4)
-        d.qvel[:] = np.linalg.solve(self._T[rows], nu6[rows])
+        if self._env[ENV_FREE]:
+            R = d.xmat[self._body].reshape(3, 3)      # qvel = T^-1 nu = [R nu_v; nu_omega]
+            d.qvel[:] = np.concatenate([R @ nu6[:3], nu6[3:]])
+        else:
+            rows = list(range(6)) if self.dof == 6 else list(DOF4)
+            d.qvel[:] = np.linalg.solve(self._T[rows], nu6[rows])
         self._set_yaw(psi)
         self.prepare()                            # and the read-outs of the new velocity
 
@@ -212,10 +236,24 @@ class MujocoPlant(Plant):
         """``mj_step1`` at the current state and the read-outs of it (T, the body velocity,
         the continuous yaw): done after every reset and step, so that ``data`` holds the
         kinematics of the state it shows (bodies and cameras, for a renderer). Call it after
-        writing ``data.qpos`` or ``data.qvel`` by hand."""
+        writing ``data.qpos`` or ``data.qvel``, or the model's inertia, by hand.
+
+        On a free body (``free_closed_form``) it also factors the constant body-frame mass
+        matrix M_RB + M_A that the steps solve with; should that not be positive definite,
+        the plant steps through the Jacobians, whose solve reports it."""
         qvel, _, _, _, xpos, xmat, _ = self._views
-        kernels.mj_prepare(self.model._address, self.data._address, self._body, qvel, xpos,
-                           xmat, self.nv, self._wsv)
+        ma, da = self.model._address, self.data._address
+        env = self._env
+        env[ENV_FREE] = 0.0
+        if self.free_closed_form:
+            kernels.mj_prepare(ma, da, self._body, qvel, xpos, xmat, self.nv, self._wsv, True)
+            rank = kernels.mj_free_factor(ma, da, self._body, xmat,
+                                          self._hp[HP_ADDED_MASS:HP_ADDED_MASS + 6],
+                                          self._wsv)
+            if rank == 6:
+                env[ENV_FREE] = 1.0
+                return
+        kernels.mj_prepare(ma, da, self._body, qvel, xpos, xmat, self.nv, self._wsv, False)
 
     # ------------------------------------------------------------------ stepping
     def _integrate(self, tau):
