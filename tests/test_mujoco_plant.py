@@ -406,9 +406,9 @@ def test_the_free_bodys_closed_form_steps_as_the_jacobians_do(case):
 
 
 def test_the_free_bodys_factor_is_the_body_frame_mass_matrix():
-    """The factor the closed form solves with is M_RB + M_A about the origin, in the body
-    frame (Fossen eq. 3.44, AUVParams.mass_matrix), whatever the yaw the plant was reset
-    at, and it follows set_params."""
+    """The matrix the closed form solves with is M_RB + M_A about the origin, in the body
+    frame (Fossen eq. 3.44, AUVParams.mass_matrix): its factor and the inverse the steps
+    multiply by, whatever the yaw the plant was reset at, and they follow set_params."""
     plant = MujocoPlant()
     for psi, params in ((0.0, P), (2.5, dataclasses.replace(P, mass=P.mass * 1.2,
                                                                cg=(0.01, -0.02, 0.08)))):
@@ -417,6 +417,8 @@ def test_the_free_bodys_factor_is_the_body_frame_mass_matrix():
         plant.reset(eta=(1.0, 2.0, 3.0, psi))
         L = np.tril(plant._wsv.mass)
         np.testing.assert_allclose(L @ L.T, params.mass_matrix, rtol=1e-13, atol=1e-12)
+        np.testing.assert_allclose(plant._wsv.matrix @ params.mass_matrix, np.eye(6),
+                                   rtol=0, atol=1e-13)
 
 
 def test_which_bodies_step_in_closed_form():

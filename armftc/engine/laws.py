@@ -109,9 +109,13 @@ def armftc_law(t, eta, eta_dot, q, ref_eta, ref_eta_dot, ref_eta_ddot, tau_max, 
         e[i] = ref_eta[i] - eta[i]
         e_dot[i] = ref_eta_dot[i] - eta_dot[i]
         abs_e = abs(e[i])
-        sig = abs_e ** alpha * _sign(e[i])
+        pa = abs_e ** alpha
+        sig = pa * _sign(e[i])
         s[i] = e_dot[i] + K1[i] * e[i] + K2[i] * integral[i] + Fn[i] * sig
-        frac = alpha * Fn[i] * max(abs_e, e_min) ** (alpha - 1.0) * e_dot[i]
+        # max(|e|, e_min)^(alpha - 1) = |e|^alpha / |e| above the floor: one power, not two
+        pm1 = pa / abs_e if abs_e >= e_min and abs_e > 0.0 else \
+            max(abs_e, e_min) ** (alpha - 1.0)
+        frac = alpha * Fn[i] * pm1 * e_dot[i]
         vr[i] = eta_dot[i] + s[i]
         ar[i] = ref_eta_ddot[i] + K1[i] * e_dot[i] + K2[i] * e[i] + frac
     for i in range(4):
@@ -121,7 +125,11 @@ def armftc_law(t, eta, eta_dot, q, ref_eta, ref_eta_dot, ref_eta_ddot, tau_max, 
     ns_g = max(ns, s_min)
     G1 = g1a + g1b * ns_g ** g1e
     G2 = g2a + g2b * ns_g ** g2e
-    nl = G2 * ns_g ** (beta - 1.0) / (ns ** (1.0 + beta) + mu)
+    nsb = ns ** (1.0 + beta)                   # ||s||^(1 + beta); and from it, above the
+    if ns >= s_min and ns > 0.0:               # floor, ||s||^(beta - 1) = nsb / ||s||^2
+        nl = G2 * (nsb / ss) / (nsb + mu)
+    else:
+        nl = G2 * ns_g ** (beta - 1.0) / (nsb + mu)
     for i in range(4):
         acc = 0.0
         for j in range(32):
@@ -131,8 +139,7 @@ def armftc_law(t, eta, eta_dot, q, ref_eta, ref_eta_dot, ref_eta_ddot, tau_max, 
         leak = 0.0
         for i in range(4):
             leak += sigma[i] * abs(s[i])
-        leak = leak * ns ** beta
-        nsb = ns ** (1.0 + beta)
+        leak = leak * (nsb / ns if ns > 0.0 else ns ** beta)
         for j in range(32):
             zs = 0.0
             for i in range(4):

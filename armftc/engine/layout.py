@@ -108,8 +108,9 @@ ThrusterArrays = namedtuple("ThrusterArrays", "tp B6 Ba lo hi normals offsets wo
 Effects = namedtuple("Effects", "cur rng th_on th ctrl act ach tau_a aux")
 #: the MuJoCo plant's workspace (armftc.engine.mujoco_step.mj_workspace), views of one
 #: buffer: jacp, jacr, jacp_dot, jacr_dot (3, nv); T (6, nv): nu = T qvel; mass, matrix
-#: (nv, nv) (mass: M_q, or on a free body stepped in closed form the Cholesky factor of
-#: M_RB + M_A, written by the plant's prepare()); vecs (5, nv): rows VEC_*; six (6, 6): rows SIX_*; small (8,): the world
+#: (nv, nv) (M_q and the coupled matrix; on a free body stepped in closed form the Cholesky
+#: factor of M_RB + M_A and its inverse, written by the plant's prepare()); vecs (5, nv):
+#: rows VEC_*; six (6, 6): rows SIX_*; small (8,): the world
 #: velocity (3), the continuous yaw (SMALL_YAW), scratch; extra (4, 6): the velocity relative
 #: to the water, the current's body-frame rate, the world force and torque at the centre of
 #: mass handed to xfrc_applied
@@ -163,7 +164,8 @@ AUX_SCALE = 0
 #: ``env`` (ENV_SIZE,) of mj_plant_step: the current's world velocity (3) and rate (3) over
 #: the step, where the wrench goes (0: qfrc_applied, 1: xfrc_applied), whether the model has
 #: actuators, whether the body is one free body stepped in closed form (ENV_FREE: the plant's
-#: prepare() sets it, with the constant body-frame mass matrix's factor in ``mass``)
+#: prepare() sets it, with the constant body-frame mass matrix's factor in ``mass``, its
+#: inverse in ``matrix``)
 ENV_SIZE = 9
 ENV_XFRC, ENV_ACTUATED, ENV_FREE = 6, 7, 8
 

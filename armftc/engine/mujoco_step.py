@@ -170,8 +170,8 @@ def _track_yaw(R, small):
 # frame)], so that T = diag(R^T, I), T_dot qvel = [-(omega x R^T v); 0], and the body-frame
 # rigid-body mass matrix M_RB = T^-T M_q T^-1 is constant: the coupled solve
 # (M_q + T^T M_A T) qacc = T^T (w - M_A b) + qfrc_other becomes
-# (M_RB + M_A) x = w - M_A b + T^-T qfrc_other with x = T qacc, one solve with a factor made
-# once per reset. No Jacobian, no Jacobian rate, no mass matrix, no factorization per step.
+# (M_RB + M_A) x = w - M_A b + T^-T qfrc_other with x = T qacc, one product with the inverse
+# made once per reset. No Jacobian, no Jacobian rate, no mass matrix, no factorization per step.
 @_jit
 def mj_free_readout(body, qvel, xmat, wsv):
     """nu6 = [R^T v; omega], the world velocity v = qvel[0:3] and the continuous yaw of a
@@ -188,10 +188,11 @@ def mj_free_readout(body, qvel, xmat, wsv):
 
 @_jit
 def mj_free_factor(ma, da, body, xmat, added_mass, wsv):
-    """The Cholesky factor of M_RB + M_A into ``mass`` (wsv[5]), M_RB = T^-T M_q T^-1 the
-    body-frame rigid-body mass matrix at the body origin from MuJoCo's M_q at the current
-    state (constant for a free body; mj_step1 done). Returns the factor's rank (6: positive
-    definite)."""
+    """The Cholesky factor of M_RB + M_A into ``mass`` (wsv[5], its lower triangle) and the
+    inverse into ``matrix`` (wsv[6]), M_RB = T^-T M_q T^-1 the body-frame rigid-body mass
+    matrix at the body origin from MuJoCo's M_q at the current state (constant for a free
+    body; mj_step1 done). Returns the factor's rank (6: positive definite; else the inverse
+    is not written)."""
     jacp, jacr, jpd, jrd, T, mass, matrix, vecs, six, small, extra = wsv
     mj_fullM(ma, da, matrix.ctypes.data)
     R = xmat[body]
@@ -209,14 +210,24 @@ def mj_free_factor(ma, da, body, xmat, added_mass, wsv):
             mass[i, j] = acc
     for i in range(6):
         mass[i, i] += added_mass[i]
-    return mju_cholFactor(mass.ctypes.data, 6, 0.0)
+    rank = mju_cholFactor(mass.ctypes.data, 6, 0.0)
+    if rank == 6:
+        e, col = vecs[1], vecs[4]                  # the inverse, a column at a time
+        for j in range(6):
+            for i in range(6):
+                e[i] = 1.0 if i == j else 0.0
+            mju_cholSolve(col.ctypes.data, mass.ctypes.data, e.ctypes.data, 6)
+            for i in range(6):
+                matrix[i, j] = col[i]
+    return rank
 
 
 @_jit
-def mj_free_solve(mass, R, nu, a, w, qfrc_other, rhs, qacc, nu_dot, wtmp):
-    """The coupled solve of a free body (section above), b = [-(omega x nu_v); 0] from nu:
-    nu_dot = x + b, qacc = T^-1 x = [R x_v; x_omega], and wtmp = w - M_A nu_dot (the
-    body-frame wrench that reaches the body)."""
+def mj_free_solve(minv, R, nu, a, w, qfrc_other, rhs, qacc, nu_dot, wtmp):
+    """The coupled solve of a free body (section above) with ``minv`` = (M_RB + M_A)^-1
+    (mj_free_factor), b = [-(omega x nu_v); 0] from nu: nu_dot = x + b, qacc = T^-1 x =
+    [R x_v; x_omega], and wtmp = w - M_A nu_dot (the body-frame wrench that reaches the
+    body)."""
     u, v, ww, p, q, r = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
     b0 = -(q * ww - r * v)
     b1 = -(r * u - p * ww)
@@ -228,7 +239,11 @@ def mj_free_solve(mass, R, nu, a, w, qfrc_other, rhs, qacc, nu_dot, wtmp):
     rhs[0] -= a[0] * b0
     rhs[1] -= a[1] * b1
     rhs[2] -= a[2] * b2
-    mju_cholSolve(nu_dot.ctypes.data, mass.ctypes.data, rhs.ctypes.data, 6)   # x
+    for i in range(6):                          # x
+        acc = 0.0
+        for j in range(6):
+            acc += minv[i, j] * rhs[j]
+        nu_dot[i] = acc
     for i in range(3):
         qacc[i] = R[3 * i] * nu_dot[0] + R[3 * i + 1] * nu_dot[1] + R[3 * i + 2] * nu_dot[2]
         qacc[3 + i] = nu_dot[3 + i]
@@ -341,7 +356,7 @@ def mj_plant_step(mj, tau, tau_u):
         if actuated:
             qfrc_other[j] += qfrc_actuator[j]
     if free:
-        mj_free_solve(mass, R, nu, hp[HP_ADDED_MASS:HP_ADDED_MASS + 6], wrench,
+        mj_free_solve(matrix, R, nu, hp[HP_ADDED_MASS:HP_ADDED_MASS + 6], wrench,
                       qfrc_other, vecs[1], vecs[2], nu_dot, wtmp)
         if env[ENV_XFRC] == 0.0:
             for i in range(3):                   # qfrc = T^T wtmp = [R wtmp_v; wtmp_omega]
