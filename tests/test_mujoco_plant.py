@@ -393,6 +393,8 @@ def test_the_free_bodys_closed_form_steps_as_the_jacobians_do(case):
         np.testing.assert_allclose(fast.qacc_solved, slow.qacc_solved, rtol=1e-11, atol=1e-11)
         np.testing.assert_allclose(fast.data.qacc, fast.qacc_solved, rtol=1e-11, atol=1e-11)
         np.testing.assert_allclose(fast.nu6, slow.nu6, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(fast.eta_dot, slow.eta_dot, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(fast.eta, slow.eta, rtol=0, atol=1e-12)
         np.testing.assert_allclose(fast.data.xfrc_applied, slow.data.xfrc_applied,
                                    rtol=1e-11, atol=1e-10)
         np.testing.assert_allclose(fast.data.qfrc_applied, slow.data.qfrc_applied,
