@@ -350,6 +350,22 @@ def test_a_compiled_law_is_handed_four_vectors(plant, noise):
     assert r.n == 200 and np.all(np.isfinite(r.tau_cmd))
 
 
+def test_the_closed_loop_compiles_without_reference_counting():
+    """The loop's kernel counts no references (engine._base._jit_norc): compiled with
+    numba's NRT, every view it takes (xmat[body], six[5], ...) called NRT_incref and
+    NRT_decref, over a thousand call sites inlined in it and a third of a batch's time. A
+    user's compiled law makes the loop compile in this process, so its IR is there to read;
+    the loop runs the same as before (a run that stops nowhere)."""
+    from armftc.engine import loop as L
+    r = armftc.simulate(armftc.make_plant("mujoco"), _ShapeProbe(), armftc.Helix(),
+                        duration=0.05)
+    assert r.n == 50 and np.all(np.isfinite(r.tau_cmd))
+    irs = [L.closed_loop.inspect_llvm(sig) for sig in L.closed_loop.signatures]
+    assert irs and all("mj_step2" in ir for ir in irs)     # the plant step is in it
+    for ir in irs:
+        assert "@NRT_incref(" not in ir and "@NRT_decref(" not in ir
+
+
 def _pd():
     sys.path.insert(0, str(ROOT))
     from examples.pd_controller import PD

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from armftc.engine._base import _jit
+from armftc.engine._base import _jit, _jit_norc
 from armftc.engine.signals import world_to_body
 
 # the gains' and states' sizes and offsets (their layout is in armftc.engine.layout)
@@ -80,7 +80,7 @@ def _sign(x):
     return 1.0 if x > 0 else (-1.0 if x < 0 else (0.0 if x == 0 else x))
 
 
-@_jit
+@_jit_norc
 def armftc_law(t, eta, eta_dot, q, ref_eta, ref_eta_dot, ref_eta_ddot, tau_max, g, cs, tau):
     """ARM-FTC (Wu 2022 eqs. 9-19, controllers.armftc): tau (4,) body frame; state cs.
     Returns 0, or 1 if time went backwards. (A compiled law: controllers.compiled.)"""
@@ -165,7 +165,7 @@ def armftc_law(t, eta, eta_dot, q, ref_eta, ref_eta_dot, ref_eta_ddot, tau_max, 
 # ----------------------------------------------------------------------------- RISE
 
 
-@_jit
+@_jit_norc
 def rise_law(t, eta, eta_dot, nu, ref_eta, ref_eta_dot, ref_eta_ddot, tau_max, g, cs, tau):
     """RISE (controllers.rise): tau (4,) body frame; state cs. Returns 0, or 1 if time went
     backwards. (A compiled law: controllers.compiled.)"""

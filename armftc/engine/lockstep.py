@@ -29,7 +29,7 @@ import numba as nb
 import numpy as np
 
 from armftc.engine import kernels as K
-from armftc.engine._base import _jit
+from armftc.engine._base import _jit, _jit_norc, _njit_norc
 from armftc.engine.layout import BUF_LAW_CODE, BUF_TAU, PLANT_MUJOCO, ST_TIME_BACKWARDS
 from armftc.engine.loop import advance, observe, seen, views
 from armftc.engine.packed import vehicle
@@ -42,7 +42,7 @@ from armftc.engine.packed import vehicle
  O_REF_DOT, O_REF_DDOT, OBS_SIZE) = 0, 4, 8, 12, 16, 20, 24, 27, 33, 37, 41, 45
 
 
-@_jit
+@_jit_norc
 def _write_obs(v, bv, o):
     buf = v.out.buf
     se, sd, sn = seen(bv, v.sig.noise_on)
@@ -75,16 +75,41 @@ def _write_obs(v, bv, o):
         o[O_NU6 + 5] = q[7]
 
 
+# Each kernel below rebuilds vehicle i from the packed tables (armftc.engine.packed: arrays
+# made from addresses, which needs numba's reference counting, NRT) and hands it to a
+# per-vehicle function compiled without it (_jit_norc), into which observe and advance are
+# inlined: compiled with NRT, every view they take would call NRT_incref and NRT_decref.
+@_jit_norc
+def _observe_v(v, k, o):
+    bv = views(v.out.buf)
+    observe(k, v.span, v.plant, v.sig, bv)
+    _write_obs(v, bv, o)
+
+
 @_jit
 def observe_many(vs, lo, hi, ks, active, obs):
     """The read-out of control step ks[i] of vehicles lo .. hi - 1 (the active ones) into
     ``obs`` (N, OBS_SIZE)."""
     for i in range(lo, hi):
         if active[i]:
-            v = vehicle(vs, i)
-            bv = views(v.out.buf)
-            observe(ks[i], v.span, v.plant, v.sig, bv)
-            _write_obs(v, bv, obs[i])
+            _observe_v(vehicle(vs, i), ks[i], obs[i])
+
+
+@_njit_norc
+def _observe_law_v(v, k, o, tau0, law):
+    buf = v.out.buf
+    bv = views(buf)
+    t = observe(k, v.span, v.plant, v.sig, bv)
+    _write_obs(v, bv, o)
+    eta, eta_dot, nu4 = seen(bv, v.sig.noise_on)
+    tau = bv[7]
+    bad = law(t, eta, eta_dot, nu4, bv[4], bv[5], bv[6], v.plant.tau_max,
+              v.la.params, v.la.state, tau)
+    if bad:
+        buf[BUF_LAW_CODE] = bad
+    for a in range(4):
+        tau0[a] = tau[a]
+    return bad
 
 
 @nb.njit(nogil=True, error_model="numpy")
@@ -93,20 +118,7 @@ def observe_many_law(vs, lo, hi, ks, active, obs, tau0, code, law):
     command in ``tau0[i]`` and its return code in ``code[i]`` (0: ok)."""
     for i in range(lo, hi):
         if active[i]:
-            v = vehicle(vs, i)
-            buf = v.out.buf
-            bv = views(buf)
-            t = observe(ks[i], v.span, v.plant, v.sig, bv)
-            _write_obs(v, bv, obs[i])
-            eta, eta_dot, nu4 = seen(bv, v.sig.noise_on)
-            tau = bv[7]
-            bad = law(t, eta, eta_dot, nu4, bv[4], bv[5], bv[6], v.plant.tau_max,
-                      v.la.params, v.la.state, tau)
-            code[i] = bad
-            if bad:
-                buf[BUF_LAW_CODE] = bad
-            for a in range(4):
-                tau0[i, a] = tau[a]
+            code[i] = _observe_law_v(vehicle(vs, i), ks[i], obs[i], tau0[i], law)
 
 
 @_jit
@@ -119,6 +131,17 @@ def observe_many_rise(vs, lo, hi, ks, active, obs, tau0, code):
     observe_many_law(vs, lo, hi, ks, active, obs, tau0, code, K.rise_law)
 
 
+@_jit_norc
+def _advance_v(v, k, tau):
+    buf = v.out.buf
+    for a in range(4):
+        buf[BUF_TAU + a] = tau[a]
+    t = v.span.t0 + k * v.span.control_dt
+    bv = views(buf)
+    bv[14][:] = np.nan
+    return advance(k, t, v.span, v.plant, v.la, v.sig, v.out, bv)
+
+
 @_jit
 def advance_many(vs, lo, hi, ks, active, tau, status):
     """Control step ks[i] of vehicles lo .. hi - 1 (the active ones) under ``tau[i]``
@@ -126,18 +149,26 @@ def advance_many(vs, lo, hi, ks, active, tau, status):
     ``status[i]``; ks[i] goes on by one where it is 0."""
     for i in range(lo, hi):
         if active[i]:
-            v = vehicle(vs, i)
-            buf = v.out.buf
-            for a in range(4):
-                buf[BUF_TAU + a] = tau[i, a]
             k = ks[i]
-            t = v.span.t0 + k * v.span.control_dt
-            bv = views(buf)
-            bv[14][:] = np.nan
-            st = advance(k, t, v.span, v.plant, v.la, v.sig, v.out, bv)
+            st = _advance_v(vehicle(vs, i), k, tau[i])
             status[i] = st
             if st == 0:
                 ks[i] = k + 1
+
+
+@_jit_norc
+def _hold_v(v, k, tau, o):
+    buf = v.out.buf
+    bv = views(buf)
+    bv[14][:] = np.nan
+    for a in range(4):
+        buf[BUF_TAU + a] = tau[a]
+    st = advance(k, v.span.t0 + k * v.span.control_dt, v.span, v.plant, v.la, v.sig,
+                 v.out, bv)
+    if st == 0:
+        observe(k + 1, v.span, v.plant, v.sig, bv)
+        _write_obs(v, bv, o)
+    return st
 
 
 @_jit
@@ -147,20 +178,45 @@ def hold_many(vs, lo, hi, ks, active, tau, obs, status):
     :func:`observe_many` in one pass (a vector environment's step)."""
     for i in range(lo, hi):
         if active[i]:
-            v = vehicle(vs, i)
-            buf = v.out.buf
-            bv = views(buf)
-            bv[14][:] = np.nan
-            for a in range(4):
-                buf[BUF_TAU + a] = tau[i, a]
             k = ks[i]
-            st = advance(k, v.span.t0 + k * v.span.control_dt, v.span, v.plant, v.la, v.sig,
-                         v.out, bv)
+            st = _hold_v(vehicle(vs, i), k, tau[i], obs[i])
             status[i] = st
             if st == 0:
                 ks[i] = k + 1
-                observe(k + 1, v.span, v.plant, v.sig, bv)
-                _write_obs(v, bv, obs[i])
+
+
+@_njit_norc
+def _hold_law_v(v, k0, corr, n, o, law, kk):
+    buf = v.out.buf
+    bv = views(buf)
+    bv[14][:] = np.nan
+    eta, eta_dot, nu4 = seen(bv, v.sig.noise_on)
+    tau = bv[7]
+    st = 0
+    k = k0
+    for p in range(n):
+        if k >= v.span.n_rows:
+            break
+        t = v.span.t0 + k * v.span.control_dt
+        if p > 0:
+            observe(k, v.span, v.plant, v.sig, bv)
+        bad = law(t, eta, eta_dot, nu4, bv[4], bv[5], bv[6], v.plant.tau_max,
+                  v.la.params, v.la.state, tau)
+        if bad:
+            buf[BUF_LAW_CODE] = bad
+            st = ST_TIME_BACKWARDS
+            break
+        for a in range(4):
+            tau[a] += corr[a]
+        st = advance(k, t, v.span, v.plant, v.la, v.sig, v.out, bv)
+        if st != 0:
+            break
+        k += 1
+    kk[0] = k
+    if st == 0:
+        observe(k, v.span, v.plant, v.sig, bv)
+        _write_obs(v, bv, o)
+    return st
 
 
 @nb.njit(nogil=True, error_model="numpy")
@@ -173,36 +229,8 @@ def hold_many_law(vs, lo, hi, ks, active, corr, n, obs, status, law):
     for i in range(lo, hi):
         if not active[i]:
             continue
-        v = vehicle(vs, i)
-        buf = v.out.buf
-        bv = views(buf)
-        bv[14][:] = np.nan
-        eta, eta_dot, nu4 = seen(bv, v.sig.noise_on)
-        tau = bv[7]
-        st = 0
-        for p in range(n):
-            k = ks[i]
-            if k >= v.span.n_rows:
-                break
-            t = v.span.t0 + k * v.span.control_dt
-            if p > 0:
-                observe(k, v.span, v.plant, v.sig, bv)
-            bad = law(t, eta, eta_dot, nu4, bv[4], bv[5], bv[6], v.plant.tau_max,
-                      v.la.params, v.la.state, tau)
-            if bad:
-                buf[BUF_LAW_CODE] = bad
-                st = ST_TIME_BACKWARDS
-                break
-            for a in range(4):
-                tau[a] += corr[i, a]
-            st = advance(k, t, v.span, v.plant, v.la, v.sig, v.out, bv)
-            if st != 0:
-                break
-            ks[i] = k + 1
-        status[i] = st
-        if st == 0:
-            observe(ks[i], v.span, v.plant, v.sig, bv)
-            _write_obs(v, bv, obs[i])
+        status[i] = _hold_law_v(vehicle(vs, i), ks[i], corr[i], n, obs[i], law,
+                                ks[i:i + 1])
 
 
 @_jit

@@ -31,7 +31,7 @@ import numpy as np
 
 from armftc.engine import effects as E
 from armftc.engine import kernels as K
-from armftc.engine._base import _jit
+from armftc.engine._base import _jit, _njit_norc
 from armftc.engine.packed import vehicle
 
 import numba as nb
@@ -325,7 +325,7 @@ def advance(k, t, span, plant, la, sig, out, bv):
     return ST_OK
 
 
-@nb.njit(nogil=True, error_model="numpy")
+@_njit_norc
 def closed_loop(span, plant, law, la, sig, out):
     """Run control steps span.k0 .. span.k1 - 1 of one vehicle (module docstring) with the
     compiled control ``law``: :func:`observe`, the law, :func:`advance`, step by step; the
