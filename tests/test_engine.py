@@ -21,6 +21,7 @@ from armftc.controllers import make_controller
 from armftc.controllers.compiled import CompiledController
 from armftc.errors import SimulationDivergedError
 from armftc.sim.metrics import compute_metrics
+from armftc.engine.signals import world_to_body as _world_to_body
 
 ROOT = Path(__file__).resolve().parents[1]
 PLANTS = ("simplified", "mujoco-4dof", "mujoco")
@@ -350,20 +351,35 @@ def test_a_compiled_law_is_handed_four_vectors(plant, noise):
     assert r.n == 200 and np.all(np.isfinite(r.tau_cmd))
 
 
-def test_the_closed_loop_compiles_without_reference_counting():
-    """The loop's kernel counts no references (engine._base._jit_norc): compiled with
-    numba's NRT, every view it takes (xmat[body], six[5], ...) called NRT_incref and
-    NRT_decref, over a thousand call sites inlined in it and a third of a batch's time. A
-    user's compiled law makes the loop compile in this process, so its IR is there to read;
-    the loop runs the same as before (a run that stops nowhere)."""
-    from armftc.engine import loop as L
-    r = armftc.simulate(armftc.make_plant("mujoco"), _ShapeProbe(), armftc.Helix(),
-                        duration=0.05)
-    assert r.n == 50 and np.all(np.isfinite(r.tau_cmd))
-    irs = [L.closed_loop.inspect_llvm(sig) for sig in L.closed_loop.signatures]
-    assert irs and all("mj_step2" in ir for ir in irs)     # the plant step is in it
-    for ir in irs:
-        assert "@NRT_incref(" not in ir and "@NRT_decref(" not in ir
+@numba.njit
+def _allocating_pd(t, eta, eta_dot, nu, ref_eta, ref_dot, ref_ddot, tau_max, params, state,
+                   tau):
+    """A PD law with a scratch array of its own (np.empty): it needs numba's NRT."""
+    w = np.empty(4)
+    for i in range(4):
+        w[i] = 30.0 * (ref_eta[i] - eta[i]) + 10.0 * (ref_dot[i] - eta_dot[i])
+        state[i] = w[i]
+    _world_to_body(eta[3], w, tau)
+    return 0
+
+
+class _AllocatingPD(CompiledController):
+    name = "allocating-pd"
+    law = staticmethod(_allocating_pd)
+
+    def __init__(self):
+        super().__init__(law_params=[0.0], state_size=4)
+
+
+def test_a_users_law_that_allocates_runs_in_the_compiled_loop():
+    """A user's law may allocate (numba compiles it under the loop's options: it runs in
+    closed_loop_user, with NRT, not in the NRT-free loop of armftc's laws, where it would
+    not compile), defined here so that no disk cache hides a compile; and it flies what the
+    per-step Python loop flies with it."""
+    a = _run("mujoco", _AllocatingPD(), 0.2)
+    b = _run("mujoco", _AllocatingPD(), 0.2, run=armftc.RunOptions(engine="python"))
+    assert a.n == 200 and np.all(np.isfinite(a.tau_cmd))
+    _same_rows(a, b)
 
 
 def _pd():

@@ -358,25 +358,36 @@ def closed_loop(span, plant, law, la, sig, out):
 # shares (the 4-DOF plant's on a MuJoCo plant, no navigation, ...) are counted by every
 # thread of a batch at once, so that their counters' cache lines bounce between the
 # cores: a quarter of a batch's time went there, and two threads ran 1.1 times one.
+
+#: closed_loop with numba's reference counting, for a user's compiled law: numba compiles
+#: a law handed to a kernel under that kernel's options, and a law that allocates (an
+#: ``np.empty`` scratch) does not compile without NRT. armftc's own laws allocate nothing
+#: and run in the NRT-free closed_loop.
+closed_loop_user = nb.njit(nogil=True, error_model="numpy")(closed_loop.py_func)
+
+
 @nb.njit(nogil=True, error_model="numpy")
 def closed_loop_packed(vs, law):
-    """:func:`closed_loop` of the vehicle in row 0 of ``vs`` with the compiled ``law``."""
+    """:func:`closed_loop` (``closed_loop_user``) of the vehicle in row 0 of ``vs`` with a
+    user's compiled ``law``."""
     v = vehicle(vs, 0)
-    return closed_loop(v.span, v.plant, law, v.la, v.sig, v.out)
+    return closed_loop_user(v.span, v.plant, law, v.la, v.sig, v.out)
 
 
-# closed_loop_packed with armftc's own laws fixed: module-level kernels that numba caches on
+# The loop of each of armftc's own laws, fixed: module-level kernels that numba caches on
 # disk. A law passed as an argument (a user's compiled controller) makes the loop's
 # signature hold a function type, which numba's cache cannot key on: that loop compiles in
 # every process.
 @_jit
 def closed_loop_armftc(vs):
-    return closed_loop_packed(vs, K.armftc_law)
+    v = vehicle(vs, 0)
+    return closed_loop(v.span, v.plant, K.armftc_law, v.la, v.sig, v.out)
 
 
 @_jit
 def closed_loop_rise(vs):
-    return closed_loop_packed(vs, K.rise_law)
+    v = vehicle(vs, 0)
+    return closed_loop(v.span, v.plant, K.rise_law, v.la, v.sig, v.out)
 
 
 #: the cached loop of each built-in law
