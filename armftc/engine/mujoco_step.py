@@ -297,14 +297,9 @@ def mj_plant_step(mj, tau, tau_u):
     free = env[ENV_FREE] != 0.0
     R = xmat[body]
     if not free:
-        # b = T_dot qvel from MuJoCo's Jacobian rate, and nu = T qvel (the free body's nu
-        # is the prepared read-out: T qvel in closed form)
+        # b = T_dot qvel from MuJoCo's Jacobian rate (nu = T qvel is the prepared read-out,
+        # mj_read_state, on either path)
         mj_jacDot(ma, da, jpd.ctypes.data, jrd.ctypes.data, xpos[body].ctypes.data, body)
-        for k in range(6):
-            acc = 0.0
-            for j in range(nv):
-                acc += T[k, j] * qvel[j]
-            nu[k] = acc
         for i in range(3):
             ap = 0.0
             ar = 0.0
