@@ -286,6 +286,21 @@ def test_bad_vector_input_is_a_value_error():
     engine.observe()
     with pytest.raises(ValueError, match=r"tau: expected shape \(1, 4\)"):
         engine.advance(np.zeros(4))
+    # a hold of no period, or of part of one, is refused before any kernel runs (the
+    # law-holding kernel would report the vehicle stopped with a status it never had)
+    q = armftc.make_plant("simplified")
+    with_law = Lockstep([q], [armftc.Helix()], 1.0, laws=[make_controller("known", q.params)])
+    try:
+        with_law.start()
+        for n in (0, -1, 1.5, True):
+            with pytest.raises(ValueError, match="n: expected a whole number of control "
+                                                 "periods >= 1"):
+                with_law.hold(np.zeros((1, 4)), n)
+        assert with_law.active.all() and with_law.ks[0] == 0
+        with_law.hold(np.zeros((1, 4)), 2)
+        assert with_law.active.all() and with_law.ks[0] == 2
+    finally:
+        with_law.close()
 
 
 def test_a_campaign_of_a_vector_controller_gives_the_rows_of_the_compiled_one():

@@ -286,6 +286,9 @@ class Lockstep:
         u = np.ascontiguousarray(u, dtype=float)
         if u.shape != (self.n, 4):
             raise ValueError(f"u: expected shape ({self.n}, 4), got {u.shape}")
+        if isinstance(n, bool) or int(n) != n or n < 1:
+            raise ValueError(f"hold: n: expected a whole number of control periods >= 1, got "
+                             f"{n!r}")
         if self.laws is None and n != 1:
             raise ValueError("hold: n > 1 needs laws (without them the period is control_dt)")
         go = self.active & (self.ks < self.n_rows)
