@@ -547,8 +547,10 @@ def main() -> int:
     ap.add_argument("--part", default=None, metavar="I/N",
                     help="run only the I-th of N equal parts of the list")
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--timeout", type=float, default=600.0,
-                    help="seconds a mutant's whole run may take (then: killed, timed out)")
+    ap.add_argument("--timeout", type=float, default=2400.0,
+                    help="seconds a mutant's whole run may take (then: killed, timed out); "
+                         "a survivor runs the whole fast selection, up to about 1100 s with "
+                         "both cores busy, so a lower limit counts slow survivors as killed")
     ap.add_argument("--test-timeout", type=float, default=300.0,
                     help="seconds one test may take (a mutated loop that never ends: "
                          "killed by that test); 0: no limit (the longest unmutated test "
